@@ -1,0 +1,155 @@
+"""Field specifications and the validating base class of every design section.
+
+A design section is a frozen dataclass whose fields carry a :class:`Spec` in their
+metadata. Values are parsed (units via pint) and range-checked when the object is
+built, so an invalid design cannot exist.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import numbers
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+from ..errors import DesignError
+from ..units import dimension_name, parse_quantity
+
+
+@dataclass(frozen=True)
+class Spec:
+    """How one design field is parsed, checked, displayed and documented.
+
+    kind: "quantity" (a float in ``unit``), "int", "choice" (one of ``choices``),
+    "quantity_or_auto" (a float, or the string "auto"), "orientation"
+    (repulsive/attractive or a list of +1/-1).
+    """
+
+    kind: str = "quantity"
+    unit: str = ""  # SI unit the value is stored in
+    display: str = ""  # unit preferred for files and tables
+    lo: float | None = None
+    lo_open: bool = True  # lo excluded (value > lo) when True
+    hi: float | None = None
+    hi_open: bool = False
+    choices: tuple[str, ...] = ()
+    optional: bool = False  # None allowed: derived from other fields
+    doc: str = ""
+    source: str = ""
+
+    def allowed(self) -> str:
+        if self.kind == "choice":
+            return "one of " + ", ".join(repr(c) for c in self.choices)
+        if self.kind == "orientation":
+            return "'repulsive', 'attractive', or a list of +1/-1 signs, one per rotor magnet"
+        parts = []
+        what = "an integer" if self.kind == "int" else dimension_name(self.unit)
+        if self.lo is not None:
+            parts.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
+        if self.hi is not None:
+            parts.append(f"{'<' if self.hi_open else '<='} {self.hi:g}")
+        rng = (" " + " and ".join(parts) + (f" {self.unit}" if self.unit else "")) if parts else ""
+        text = what + rng
+        if self.kind == "quantity_or_auto":
+            text = "'auto' or " + text
+        return text
+
+
+def spec_field(default, **kw) -> Any:
+    spec = Spec(**kw)
+    return field(default=default, metadata={"spec": spec})
+
+
+def _check_range(path: str, value: float, raw, spec: Spec) -> None:
+    lo_bad = spec.lo is not None and (value <= spec.lo if spec.lo_open else value < spec.lo)
+    hi_bad = spec.hi is not None and (value >= spec.hi if spec.hi_open else value > spec.hi)
+    if lo_bad or hi_bad:
+        raise DesignError(path, raw, spec.allowed())
+
+
+def parse_value(path: str, raw, spec: Spec):
+    """Parse one raw value according to its spec; raise DesignError if invalid."""
+    if raw is None:
+        if spec.optional:
+            return None
+        raise DesignError(path, raw, spec.allowed())
+    if spec.kind == "choice":
+        if isinstance(raw, str) and raw in spec.choices:
+            return raw
+        hint = ""
+        if isinstance(raw, str):
+            close = difflib.get_close_matches(raw, spec.choices, n=1)
+            if close:
+                hint = f"did you mean {close[0]!r}?"
+        raise DesignError(path, raw, spec.allowed(), hint)
+    if spec.kind == "int":
+        if isinstance(raw, bool) or not isinstance(raw, numbers.Real) or (
+            isinstance(raw, float) and (not math.isfinite(raw) or raw != int(raw))
+        ):
+            raise DesignError(path, raw, spec.allowed())
+        val = int(raw)
+        _check_range(path, val, raw, spec)
+        return val
+    if spec.kind == "orientation":
+        if isinstance(raw, str):
+            if raw in ("repulsive", "attractive"):
+                return raw
+            close = difflib.get_close_matches(raw, ("repulsive", "attractive"), n=1)
+            raise DesignError(path, raw, spec.allowed(), f"did you mean {close[0]!r}?" if close else "")
+        if isinstance(raw, (list, tuple)) and len(raw) > 0 and all(
+            not isinstance(s, bool) and isinstance(s, numbers.Real) and s in (1, -1) for s in raw
+        ):
+            return tuple(int(s) for s in raw)
+        raise DesignError(path, raw, spec.allowed())
+    if spec.kind == "quantity_or_auto" and isinstance(raw, str) and raw.strip() == "auto":
+        return "auto"
+    val = parse_quantity(raw, spec.unit, path, example=_example(spec))
+    _check_range(path, val, raw, spec)
+    return val
+
+
+def _example(spec: Spec) -> str:
+    unit = spec.display or spec.unit
+    return f"1 {unit}" if unit else "1"
+
+
+class Section:
+    """Base of the design sections: validates every field when built (frozen)."""
+
+    _name: str = ""
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            spec: Spec = f.metadata["spec"]
+            val = parse_value(f"{self._name}.{f.name}", getattr(self, f.name), spec)
+            object.__setattr__(self, f.name, val)
+        self._check()
+
+    def _check(self) -> None:  # cross-field checks within the section
+        pass
+
+    @classmethod
+    def specs(cls) -> dict[str, Spec]:
+        return {f.name: f.metadata["spec"] for f in dataclasses.fields(cls)}
+
+    @classmethod
+    def from_mapping(cls, data: dict, path: str | None = None):
+        path = path or cls._name
+        known = cls.specs()
+        for key in data:
+            if key not in known:
+                close = difflib.get_close_matches(key, list(known), n=1)
+                hint = f"did you mean {close[0]!r}?" if close else ""
+                raise DesignError(
+                    f"{path}.{key}", data[key], "a known field of [" + path + "]: " + ", ".join(known), hint
+                )
+        return cls(**data)
+
+
+def unknown_key_error(path: str, key: str, known: Sequence[str], value) -> DesignError:
+    close = difflib.get_close_matches(key, list(known), n=1)
+    hint = f"did you mean {close[0]!r}?" if close else ""
+    where = f"{path}.{key}" if path else key
+    return DesignError(where, value, "one of " + ", ".join(known), hint)

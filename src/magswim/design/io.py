@@ -1,0 +1,126 @@
+"""Design files: TOML, one table per section, values with units as strings.
+
+``load_design`` parses with the standard library (``tomllib``); ``save_design``
+writes every field (derived-by-default fields are omitted, so they stay derived)
+in its display unit whenever that round-trips exactly, otherwise in SI.
+``update_design_file`` changes fields in place and keeps the file's comments.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import datetime as _dt
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import tomlkit
+
+from ..errors import DesignError, DesignFileError
+from ..units import format_quantity
+from .fields import unknown_key_error
+from .schema import SECTIONS, Design, spec_of
+
+TOP_LEVEL = ("name", *SECTIONS)
+
+
+def design_from_mapping(data: dict[str, Any], name: str | None = None) -> Design:
+    """Build a :class:`Design` from a nested mapping (as read from TOML)."""
+    sections = {}
+    for key, value in data.items():
+        if key == "name":
+            continue
+        if key not in SECTIONS:
+            raise unknown_key_error("", key, list(TOP_LEVEL), value)
+        if not isinstance(value, dict):
+            raise DesignError(key, value, f"a table [{key}] of fields")
+        sections[key] = SECTIONS[key].from_mapping(value)
+    nm = data.get("name", name or "design")
+    if not isinstance(nm, str):
+        raise DesignError("name", nm, "a string")
+    return Design(name=nm, **sections)
+
+
+def load_design(path: str | Path) -> Design:
+    """Read a design file. Errors name the file, the field and what is allowed."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise DesignFileError(f"{path}: no such design file") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise DesignFileError(f"{path}: cannot be read ({exc})") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise DesignFileError(f"{path}: not valid TOML: {exc}") from None
+    try:
+        return design_from_mapping(data, name=path.stem)
+    except DesignError as exc:
+        raise DesignError(exc.field, exc.value, exc.allowed + f" (in {path})") from None
+
+
+def _toml_value(path: str, value):
+    spec = spec_of(path)
+    if spec.kind in ("quantity", "quantity_or_auto") and isinstance(value, float):
+        if not spec.unit:
+            return value
+        return format_quantity(value, spec.unit, spec.display)
+    if isinstance(value, tuple):
+        return list(value)
+    return value
+
+
+def design_to_toml(design: Design, header: str | None = None) -> str:
+    doc = tomlkit.document()
+    doc.add(tomlkit.comment(header or "magswim design file. Values: numbers in SI, or strings with units."))
+    doc.add("name", design.name)
+    for key in SECTIONS:
+        table = tomlkit.table()
+        sec = getattr(design, key)
+        for f in dataclasses.fields(sec):
+            value = getattr(sec, f.name)
+            if value is None:
+                continue
+            table.add(f.name, _toml_value(f"{key}.{f.name}", value))
+        doc.add(key, table)
+    return tomlkit.dumps(doc)
+
+
+def save_design(design: Design, path: str | Path) -> Path:
+    """Write ``design`` to ``path`` (TOML). ``load_design(path) == design``."""
+    path = Path(path)
+    path.write_text(design_to_toml(design), encoding="utf-8")
+    return path
+
+
+def update_design_file(path: str | Path, changes: dict[str, Any], note: str | None = None) -> Design:
+    """Change fields of a design file in place, keeping its comments and layout.
+
+    ``changes`` maps dotted paths to values (SI floats or strings with units).
+    The new design is validated before anything is written; on any error the file
+    is left untouched. ``note`` is added as a comment beside each changed value
+    (e.g. the calibration's source and date).
+    """
+    path = Path(path)
+    original = path.read_text(encoding="utf-8")
+    design = load_design(path)
+    new_design = design.with_changes(changes)  # validates; raises before writing
+    doc = tomlkit.parse(original)
+    for dotted in changes:
+        section, _, key = dotted.partition(".")
+        value = _toml_value(dotted, new_design.get(dotted))
+        if section not in doc:
+            doc.add(section, tomlkit.table())
+        item = tomlkit.item(value)
+        stamp = note or f"updated by magswim on {_dt.date.today().isoformat()}"
+        item.comment(stamp)
+        doc[section][key] = item
+    text = tomlkit.dumps(doc)
+    check = design_from_mapping(tomllib.loads(text), name=design.name)
+    if check != new_design:  # never write a file that does not load back as intended
+        raise DesignFileError(f"{path}: internal error, the updated file would not load back identically")
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_text(text, encoding="utf-8")
+    tmp.replace(path)
+    return new_design

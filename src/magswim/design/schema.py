@@ -1,0 +1,356 @@
+"""The robot as frozen, validated objects (all values SI).
+
+One section per part of the robot. Every parameter listed in the project's
+parameter table is a field; fields whose default the paper does not give say so
+in ``source``. Optional fields (``None``) are derived from others, see
+:class:`Derived`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
+
+from ..errors import DesignError
+from .fields import Section, Spec, parse_value, spec_field, unknown_key_error
+
+PAPER = "Valdastri et al., IEEE T-RO (paper)"
+
+
+@dataclass(frozen=True)
+class Flap(Section):
+    """One elastic PDMS flap, modelled as a clamped beam (Sec. III-A1)."""
+
+    _name = "flap"
+    length: float = spec_field(0.020, unit="m", display="mm", lo=0.0, doc="active length l", source="paper Sec. III-A1, IV: 20 mm")
+    width: float = spec_field(0.010, unit="m", display="mm", lo=0.0, doc="width w", source="paper Sec. IV: 10 mm")
+    thickness: float = spec_field(0.0015, unit="m", display="mm", lo=0.0, doc="thickness t_h", source="paper Sec. IV: 1.5 mm")
+    youngs_modulus: float = spec_field(1.76e6, unit="Pa", display="MPa", lo=0.0, doc="Young's modulus E", source="paper Sec. IV: PDMS Sylgard 184, 1.76 MPa")
+    density: float = spec_field(1030.7, unit="kg/m^3", display="kg/m^3", lo=0.0, doc="density rho", source="derived from the paper's tau_p = l/sqrt(E/rho) = 4.84e-4 s")
+    magnet_position: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="magnet abscissa lambda (clamp to flap-magnet centre); default l - a/2", source="assumption: magnet embedded at the free end")
+    beam_mass: float | None = spec_field(None, unit="kg", display="g", lo=0.0, optional=True, doc="beam mass m_b; default rho w t_h l", source="assumption: mass of the active length")
+
+
+@dataclass(frozen=True)
+class Magnets(Section):
+    """The identical permanent magnets (rotor and flap), in the dipole approximation."""
+
+    _name = "magnets"
+    dipole_moment: float = spec_field(9.11e-3, unit="A*m^2", display="A*m^2", lo=0.0, doc="dipole intensity m~ of a rotor magnet", source="paper Sec. III-B1: fit of eq. (11), 9.11e-3 A m^2")
+    flap_dipole_moment: float | None = spec_field(None, unit="A*m^2", display="A*m^2", lo=0.0, optional=True, doc="dipole intensity of the flap magnet; default the same as the rotor's", source="paper: identical magnets")
+    mass: float = spec_field(0.12e-3, unit="kg", display="g", lo=0.0, doc="mass m_m of the flap magnet", source="paper Sec. IV: 0.12 g")
+    length: float = spec_field(3.18e-3, unit="m", display="mm", lo=0.0, doc="side a along the flap (x) and along the rotor's tangent", source="paper Sec. IV: 3.18 mm")
+    width: float = spec_field(3.18e-3, unit="m", display="mm", lo=0.0, doc="side across the flap (y)", source="paper Sec. IV: 3.18 mm")
+    thickness: float = spec_field(1.59e-3, unit="m", display="mm", lo=0.0, doc="side along the magnetisation", source="paper Sec. IV: 1.59 mm (axis: assumption, through the thickness)")
+    remanence: float = spec_field(1.32, unit="T", display="T", lo=0.0, doc="remanence B_r (for finite-size magnet models)", source="paper Sec. IV: N42, 1.32 T")
+    orientation: Any = spec_field("repulsive", kind="orientation", doc="'repulsive' (rotor dipoles radially outward, flap dipole -e_z), 'attractive' (rotor dipoles inward), or one sign per rotor magnet", source="paper Sec. III-A2: repulsive")
+
+
+@dataclass(frozen=True)
+class Rotor(Section):
+    """The spindle carrying N_m magnets, turning about the x axis."""
+
+    _name = "rotor"
+    n_magnets: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, doc="number of rotor magnets N_m, equally spaced", source="paper Sec. IV: 4")
+    diameter: float = spec_field(8.5e-3, unit="m", display="mm", lo=0.0, doc="rotor diameter D", source="paper Sec. IV: 8.5 mm")
+    thickness: float = spec_field(4e-3, unit="m", display="mm", lo=0.0, doc="rotor thickness", source="paper Sec. IV: 4 mm")
+    magnet_radius: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="radius r_m of the rotor-magnet centres; default D/2 + h/2", source="assumption: magnets on the rotor's outer faces")
+    closest_distance: float = spec_field(3.2e-3, unit="m", display="mm", lo=0.0, doc="closest centre-to-centre distance delta* (sets the rest position z0 = r_m + delta*)", source="paper Sec. IV: 3.2 mm")
+
+
+@dataclass(frozen=True)
+class Fluid(Section):
+    """The surrounding fluid and the empirical drag of eq. (7)."""
+
+    _name = "fluid"
+    density: float = spec_field(1000.0, unit="kg/m^3", display="kg/m^3", lo=0.0, doc="fluid density rho_f", source="paper: water")
+    kinematic_viscosity: float = spec_field(1e-6, unit="m^2/s", display="m^2/s", lo=0.0, doc="kinematic viscosity nu", source="paper Sec. III-A4: water")
+    drag_coefficient: float = spec_field(0.3, unit="", lo=0.0, lo_open=False, doc="flap drag coefficient C_d of eq. (7)", source="paper Sec. III-B3: calibrated, 0.3")
+    reference_stroke: float = spec_field(5e-3, unit="m", display="mm", lo=0.0, doc="stroke s_ref of the Reynolds estimate", source="paper Sec. III-A4: 5e-3 m")
+    added_mass_coefficient: float = spec_field(0.0, unit="", lo=0.0, lo_open=False, doc="added mass of water, as a multiple of rho_f pi w^2/4 per unit length (beyond the paper; 0 = off)", source="assumption: off, as in the paper")
+
+
+@dataclass(frozen=True)
+class Body(Section):
+    """The robot's shell."""
+
+    _name = "body"
+    length: float = spec_field(35e-3, unit="m", display="mm", lo=0.0, doc="body length", source="paper Sec. IV: 35 mm")
+    width: float = spec_field(15e-3, unit="m", display="mm", lo=0.0, doc="body width (square section)", source="paper Sec. IV: 15 mm")
+    cross_section_diameter: float = spec_field(15e-3, unit="m", display="mm", lo=0.0, doc="characteristic cross-section diameter d_cs", source="assumption: the body width")
+    n_flaps: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, doc="number of flaps, equally spaced around the body", source="paper Sec. IV: 4")
+    drag_coefficient: float | None = spec_field(None, unit="", lo=0.0, optional=True, doc="body drag coefficient (for swimming-speed predictions; not in the paper's model)", source="not given: calibrate it")
+
+
+@dataclass(frozen=True)
+class Drive(Section):
+    """Motor, spindle speed and battery."""
+
+    _name = "drive"
+    frequency: float = spec_field(4.0, unit="Hz", display="Hz", lo=0.0, hi=1000.0, doc="spindle frequency f", source="paper Fig. 6: 4 Hz")
+    initial_phase: Any = spec_field("auto", kind="quantity_or_auto", unit="rad", display="deg", lo=-2 * math.pi, lo_open=False, hi=2 * math.pi, doc="rotor angle of the nearest approaching magnet at t = 0; 'auto' = where F_m(z0) turns from attraction to repulsion", source="assumption")
+    max_frequency: float = spec_field(9.0, unit="Hz", display="Hz", lo=0.0, doc="motor maximum spindle frequency", source="paper Sec. V-A: 9 Hz")
+    stall_torque: float = spec_field(1.5e-3, unit="N*m", display="mN*m", lo=0.0, doc="motor stall torque", source="paper Sec. IV: Namiki SBL04-0829PG04-79, 1.5 mN m")
+    battery_voltage: float = spec_field(3.7, unit="V", display="V", lo=0.0, doc="battery voltage", source="paper Sec. IV: LiPo 3.7 V")
+    battery_capacity: float = spec_field(108.0, unit="C", display="mA*h", lo=0.0, doc="battery capacity", source="paper Sec. IV: 30 mAh")
+    battery_mass: float = spec_field(0.96e-3, unit="kg", display="g", lo=0.0, doc="battery mass", source="paper Sec. IV: 0.96 g")
+
+
+@dataclass(frozen=True)
+class Contact(Section):
+    """Wall contact, eq. (8), and the paper's rule for C_c."""
+
+    _name = "contact"
+    band: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="contact band delta_c; default t_h/10", source="assumption: 'small with respect to t_h'")
+    damping: Any = spec_field("auto", kind="quantity_or_auto", unit="N*s/m", display="N*s/m", lo=0.0, doc="contact damping C_c; 'auto' = the paper's rule (smallest C_c leaving no penetration beyond the tolerance)", source="paper Sec. III-A6 rule")
+    penetration_tolerance: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="penetration below z0 the rule accepts; default delta_c/10", source="assumption")
+    damping_precision: float = spec_field(0.01, unit="", lo=0.0, hi=1.0, hi_open=True, doc="relative precision of the C_c search", source="assumption: 1%")
+    beat_threshold: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="height above z0 the flap must rise between two counted beats; default 2 delta_c", source="assumption: 'after returning from the maximum-bending configuration'")
+
+
+@dataclass(frozen=True)
+class Thrust(Section):
+    """Lighthill's elongated-body thrust, eq. (9)."""
+
+    _name = "thrust"
+    sign: str = spec_field("printed", kind="choice", choices=("printed", "lighthill"), doc="'printed': eq. (9) as printed (+1/2 v_n^2 cos); 'lighthill': Lighthill's minus sign", source="paper eq. (9)")
+    virtual_thickness: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="virtual thickness t_v; default (t_h + d_cs)/2", source="paper Sec. III-A7")
+
+
+@dataclass(frozen=True)
+class Solver(Section):
+    """Integration and steady-state settings."""
+
+    _name = "solver"
+    engine: str = spec_field("reference", kind="choice", choices=("reference",), doc="integration engine", source="paper: Dormand-Prince RK45")
+    rtol: float = spec_field(1e-8, unit="", lo=0.0, hi=0.1, doc="relative tolerance", source="assumption")
+    steady_tolerance: float = spec_field(1e-6, unit="", lo=0.0, hi=0.5, doc="periodic steady state: state after a cycle repeats to this fraction of its range", source="assumption")
+    max_periods: int = spec_field(400, kind="int", lo=2, lo_open=False, hi=100000, doc="most flapping periods tau_m integrated while looking for the steady state", source="assumption")
+    max_cycle: int = spec_field(8, kind="int", lo=1, lo_open=False, hi=64, doc="longest steady cycle looked for, in periods tau_m (period doubling at high f)", source="assumption")
+    average_cycles: int = spec_field(1, kind="int", lo=1, lo_open=False, hi=1000, doc="steady cycles averaged over", source="paper Sec. III-C2: the last periods")
+    samples_per_period: int = spec_field(400, kind="int", lo=8, lo_open=False, hi=1_000_000, doc="time-series samples per period tau_m", source="assumption")
+
+
+SECTIONS: dict[str, type[Section]] = {
+    "flap": Flap,
+    "magnets": Magnets,
+    "rotor": Rotor,
+    "fluid": Fluid,
+    "body": Body,
+    "drive": Drive,
+    "contact": Contact,
+    "thrust": Thrust,
+    "solver": Solver,
+}
+
+
+@dataclass(frozen=True)
+class Derived:
+    """Quantities that follow from a design (SI)."""
+
+    magnet_position: float  # lambda, m
+    beam_mass: float  # m_b, kg
+    equivalent_mass: float  # m-bar (+ added mass if enabled), kg
+    added_mass: float  # kg
+    second_moment: float  # I, m^4
+    stiffness: float  # k_b, N/m
+    sound_speed: float  # c, m/s
+    tau_p: float  # s
+    tau_m: float  # s
+    omega: float  # rad/s
+    magnet_radius: float  # r_m, m
+    rest_position: float  # z0, m
+    contact_band: float  # m
+    penetration_tolerance: float  # m
+    beat_threshold: float  # m
+    virtual_thickness: float  # m
+    virtual_mass: float  # m_v, kg/m
+    fluid_coefficient: float  # C_d rho_f l w, kg/m
+    reynolds: float  # paper's estimate
+    natural_frequency: float  # sqrt(k_b/m-bar)/2pi, Hz
+    first_mode_frequency: float  # clamped-free beam, Hz
+    flap_dipole_moment: float  # A m^2
+    rotor_signs: tuple  # +/-1 per rotor magnet
+    flap_sign: int  # +1: flap dipole along -e_z
+
+
+UNITS_OF_DERIVED = {
+    "magnet_position": ("m", "mm"), "beam_mass": ("kg", "g"), "equivalent_mass": ("kg", "g"),
+    "added_mass": ("kg", "g"), "second_moment": ("m^4", "mm^4"), "stiffness": ("N/m", "N/m"),
+    "sound_speed": ("m/s", "m/s"), "tau_p": ("s", "s"), "tau_m": ("s", "s"), "omega": ("rad/s", "rad/s"),
+    "magnet_radius": ("m", "mm"), "rest_position": ("m", "mm"), "contact_band": ("m", "mm"),
+    "penetration_tolerance": ("m", "mm"), "beat_threshold": ("m", "mm"), "virtual_thickness": ("m", "mm"),
+    "virtual_mass": ("kg/m", "kg/m"), "fluid_coefficient": ("kg/m", "kg/m"), "reynolds": ("", ""),
+    "natural_frequency": ("Hz", "Hz"), "first_mode_frequency": ("Hz", "Hz"), "flap_dipole_moment": ("A*m^2", "A*m^2"),
+}
+
+
+@dataclass(frozen=True)
+class Design:
+    """A complete robot design. Build it with :func:`magswim.load_design` or directly.
+
+    Change one field with ``design.with_changes({"flap.length": "25 mm"})``.
+    """
+
+    flap: Flap = dataclasses.field(default_factory=Flap)
+    magnets: Magnets = dataclasses.field(default_factory=Magnets)
+    rotor: Rotor = dataclasses.field(default_factory=Rotor)
+    fluid: Fluid = dataclasses.field(default_factory=Fluid)
+    body: Body = dataclasses.field(default_factory=Body)
+    drive: Drive = dataclasses.field(default_factory=Drive)
+    contact: Contact = dataclasses.field(default_factory=Contact)
+    thrust: Thrust = dataclasses.field(default_factory=Thrust)
+    solver: Solver = dataclasses.field(default_factory=Solver)
+    name: str = "design"
+
+    def __post_init__(self):
+        for key, cls in SECTIONS.items():
+            sec = getattr(self, key)
+            if isinstance(sec, dict):
+                object.__setattr__(self, key, cls.from_mapping(sec))
+            elif not isinstance(sec, cls):
+                raise DesignError(key, sec, f"a {cls.__name__} section (a table of fields)")
+        self._check()
+
+    # ---------------------------------------------------------------- checks
+    def _check(self) -> None:
+        f, m, r = self.flap, self.magnets, self.rotor
+        lam = self.derived.magnet_position
+        if lam > f.length:
+            raise DesignError("flap.magnet_position", lam, f"<= flap.length = {f.length:g} m (the magnet must sit on the flap)")
+        if f.magnet_position is None and m.length >= 2 * f.length:
+            raise DesignError("magnets.length", m.length, f"< 2 x flap.length = {2 * f.length:g} m")
+        if r.closest_distance < m.thickness:
+            raise DesignError(
+                "rotor.closest_distance", r.closest_distance,
+                f">= magnets.thickness = {m.thickness:g} m (the facing magnets overlap at the closest approach)",
+            )
+        rm = self.derived.magnet_radius
+        if rm < m.thickness / 2:
+            raise DesignError("rotor.magnet_radius", rm, f">= magnets.thickness/2 = {m.thickness / 2:g} m (magnet crosses the axis)")
+        n = r.n_magnets
+        if n > 1:
+            chord = 2 * rm * math.sin(math.pi / n)
+            if chord < m.width:
+                raise DesignError(
+                    "rotor.n_magnets", n,
+                    f"small enough that neighbouring rotor magnets do not overlap: the chord 2 r_m sin(pi/N_m) = {chord:g} m"
+                    f" must be >= magnets.width = {m.width:g} m",
+                )
+        if isinstance(m.orientation, tuple) and len(m.orientation) != n:
+            raise DesignError("magnets.orientation", list(m.orientation), f"a list of {n} signs (one per rotor magnet, rotor.n_magnets = {n})")
+        band = self.derived.contact_band
+        if band >= self.derived.rest_position:
+            raise DesignError("contact.band", band, f"< the rest position z0 = {self.derived.rest_position:g} m")
+
+    # ---------------------------------------------------------------- derived
+    @cached_property
+    def derived(self) -> Derived:
+        f, m, r, fl, b, d, c, t = (self.flap, self.magnets, self.rotor, self.fluid, self.body, self.drive, self.contact, self.thrust)
+        lam = f.magnet_position if f.magnet_position is not None else f.length - m.length / 2
+        mb = f.beam_mass if f.beam_mass is not None else f.density * f.width * f.thickness * f.length
+        I = f.width * f.thickness**3 / 12
+        kb = 3 * f.youngs_modulus * I / lam**3
+        added = fl.added_mass_coefficient * fl.density * math.pi * f.width**2 / 4 * f.length * 33 / 140
+        mbar = m.mass + 33 / 140 * mb + added
+        c_sound = math.sqrt(f.youngs_modulus / f.density)
+        tau_m = 1 / (r.n_magnets * d.frequency)
+        rm = r.magnet_radius if r.magnet_radius is not None else r.diameter / 2 + m.thickness / 2
+        band = c.band if c.band is not None else f.thickness / 10
+        tv = t.virtual_thickness if t.virtual_thickness is not None else (f.thickness + b.cross_section_diameter) / 2
+        area = f.width * f.thickness
+        f1 = 1.8751040687**2 / (2 * math.pi) * math.sqrt(f.youngs_modulus * I / (f.density * area * f.length**4))
+        if m.orientation == "repulsive":
+            signs, s0 = (1,) * r.n_magnets, 1
+        elif m.orientation == "attractive":
+            signs, s0 = (-1,) * r.n_magnets, 1
+        else:
+            signs, s0 = tuple(m.orientation), 1
+        return Derived(
+            magnet_position=lam, beam_mass=mb, equivalent_mass=mbar, added_mass=added, second_moment=I,
+            stiffness=kb, sound_speed=c_sound, tau_p=f.length / c_sound, tau_m=tau_m, omega=2 * math.pi * d.frequency,
+            magnet_radius=rm, rest_position=rm + r.closest_distance, contact_band=band,
+            penetration_tolerance=c.penetration_tolerance if c.penetration_tolerance is not None else band / 10,
+            beat_threshold=c.beat_threshold if c.beat_threshold is not None else 2 * band,
+            virtual_thickness=tv, virtual_mass=fl.density * f.width * tv,
+            fluid_coefficient=fl.drag_coefficient * fl.density * f.length * f.width,
+            reynolds=f.width * fl.reference_stroke / (fl.kinematic_viscosity * tau_m / 2),
+            natural_frequency=math.sqrt(kb / mbar) / (2 * math.pi), first_mode_frequency=f1,
+            flap_dipole_moment=m.flap_dipole_moment if m.flap_dipole_moment is not None else m.dipole_moment,
+            rotor_signs=signs, flap_sign=s0,
+        )
+
+    # ---------------------------------------------------------------- access
+    def get(self, path: str):
+        section, _, key = path.partition(".")
+        if section not in SECTIONS:
+            raise unknown_key_error("", section, list(SECTIONS), path)
+        sec = getattr(self, section)
+        if key not in sec.specs():
+            raise unknown_key_error(section, key, list(sec.specs()), path)
+        return getattr(sec, key)
+
+    def with_changes(self, changes: dict[str, Any] | None = None, **kwargs) -> "Design":
+        """A copy with fields changed, by dotted path: ``{"flap.length": "25 mm"}``.
+
+        Keyword form: ``design.with_changes(flap__length="25 mm")``.
+        """
+        changes = dict(changes or {})
+        changes.update({k.replace("__", "."): v for k, v in kwargs.items()})
+        grouped: dict[str, dict] = {}
+        name = self.name
+        for path, value in changes.items():
+            if path == "name":
+                name = value
+                continue
+            section, dot, key = path.partition(".")
+            if section not in SECTIONS or not dot:
+                raise unknown_key_error("", path, [f"{s}.<field>" for s in SECTIONS], value)
+            specs = SECTIONS[section].specs()
+            if key not in specs:
+                raise unknown_key_error(section, key, list(specs), value)
+            grouped.setdefault(section, {})[key] = value
+        new = {}
+        for section, vals in grouped.items():
+            new[section] = dataclasses.replace(getattr(self, section), **vals)
+        return dataclasses.replace(self, name=name, **new)
+
+    def to_dict(self) -> dict[str, dict[str, Any]]:
+        """Nested dict of SI values (``None`` for derived-by-default fields)."""
+        out = {}
+        for key in SECTIONS:
+            sec = getattr(self, key)
+            out[key] = {f.name: _plain(getattr(sec, f.name)) for f in dataclasses.fields(sec)}
+        return out
+
+    @staticmethod
+    def numeric_fields() -> dict[str, Spec]:
+        """Dotted paths of every numeric field (what sweeps may vary), with their specs."""
+        out = {}
+        for key, cls in SECTIONS.items():
+            for name, spec in cls.specs().items():
+                if spec.kind in ("quantity", "int", "quantity_or_auto"):
+                    out[f"{key}.{name}"] = spec
+        return out
+
+
+def _plain(v):
+    return list(v) if isinstance(v, tuple) else v
+
+
+def spec_of(path: str) -> Spec:
+    section, _, key = path.partition(".")
+    if section not in SECTIONS:
+        raise unknown_key_error("", section, list(SECTIONS), path)
+    specs = SECTIONS[section].specs()
+    if key not in specs:
+        raise unknown_key_error(section, key, list(specs), path)
+    return specs[key]
+
+
+def parse_field(path: str, raw):
+    """Parse a raw value for the field at ``path`` (SI float, int or choice)."""
+    return parse_value(path, raw, spec_of(path))

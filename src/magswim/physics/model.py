@@ -1,0 +1,239 @@
+"""The lumped flap model, eq. (2), assembled from the effect modules.
+
+    m-bar z'' = F_m(z, phi) - F_e(z) + F_f(z') + F_c(z, z'),   phi = phi_0 + omega t
+
+The state carries, besides (z, z'), running integrals used for exact period
+averages (each integrand is continuous inside an integration segment because the
+switches of the model are discrete *modes*, changed only at located events):
+
+    y[0] z [m]              y[1] z' [m/s]
+    y[2] W_mag  = int F_m z' dt            magnetic work on the flap [J]
+    y[3] W_fluid = int -F_f z' dt          fluid dissipation [J]
+    y[4] W_cont = int -F_c z' dt           contact dissipation [J]
+    y[5] I_thr  = int (eq. 9 bracket) dt   [m^2/s]
+    y[6] E_abs  = int h (-T_paper omega) dt, h = H(-T_paper)  absorbed energy [J]
+    y[7] W_mot  = int -T_complete omega dt  net motor work, complete torque [J]
+    y[8] W_motp = int -T_paper omega dt     net motor work, paper's torque [J]
+
+Modes: ``contact`` (chi of eq. 8, frozen within a segment) and ``h`` (the
+Heaviside of eq. 12). Parameters are packed in one float64 array (see ``P_*``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy.optimize import brentq
+
+from ._jit import kernel
+from .beam import tip_displacement, tip_slope
+from .fluid import fluid_force
+from .magnets import rotor_interaction
+from .power import absorbed_power
+from .thrust import LIGHTHILL, PRINTED, thrust_integrand
+
+N_STATE = 9
+# parameter indices
+P_Z0, P_KB, P_MBAR, P_CF, P_CC, P_BAND, P_OMEGA, P_PHI0, P_NM, P_RM, P_MROT, P_MFLAP, P_S0, P_LAM, P_LEN, P_MV, P_TSIGN, P_PENTOL = range(18)
+N_SCALAR = 18  # rotor-magnet signs follow
+
+# event kinds (the same codes in every engine)
+EV_ENTER_TOP = 0  # z crosses z0 + band downward: contact on
+EV_ENTER_ZD = 1  # z' turns negative inside the band: contact on
+EV_EXIT_ZD = 2  # z' turns positive: contact off (a minimum of z)
+EV_EXIT_BOTTOM = 3  # z crosses z0 - band downward: contact off (fell through the band)
+EV_TORQUE = 4  # T_paper changes sign: h flips
+EV_ZMIN = 5  # local minimum of z outside contact (record only)
+EV_ZMAX = 6  # local maximum of z (record only)
+EV_PENETRATION = 7  # z crosses z0 - tolerance downward (stop, used by the C_c search)
+
+
+def pack_parameters(design, contact_damping: float, phase0: float) -> np.ndarray:
+    """Flatten a design into the parameter array the kernels read (SI)."""
+    d = design.derived
+    p = np.zeros(N_SCALAR + design.rotor.n_magnets)
+    p[P_Z0] = d.rest_position
+    p[P_KB] = d.stiffness
+    p[P_MBAR] = d.equivalent_mass
+    p[P_CF] = d.fluid_coefficient
+    p[P_CC] = contact_damping
+    p[P_BAND] = d.contact_band
+    p[P_OMEGA] = d.omega
+    p[P_PHI0] = phase0
+    p[P_NM] = design.rotor.n_magnets
+    p[P_RM] = d.magnet_radius
+    p[P_MROT] = design.magnets.dipole_moment
+    p[P_MFLAP] = d.flap_dipole_moment
+    p[P_S0] = d.flap_sign
+    p[P_LAM] = d.magnet_position
+    p[P_LEN] = design.flap.length
+    p[P_MV] = d.virtual_mass
+    p[P_TSIGN] = PRINTED if design.thrust.sign == "printed" else LIGHTHILL
+    p[P_PENTOL] = d.penetration_tolerance
+    p[N_SCALAR:] = d.rotor_signs
+    return p
+
+
+@kernel
+def magnetic(z, t, p):
+    """(F_m, T_paper, T_complete, U) at position z [m] and time t [s]."""
+    nm = int(p[P_NM])
+    return rotor_interaction(z, p[P_PHI0] + p[P_OMEGA] * t, nm, p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p[N_SCALAR:N_SCALAR + nm])
+
+
+@kernel
+def rhs(t, y, p, contact, h, out):
+    """Right-hand side of eq. (2) and of the running integrals, in mode (contact, h)."""
+    z = y[0]
+    zd = y[1]
+    fm, tp, tc, _u = magnetic(z, t, p)
+    fe = p[P_KB] * (z - p[P_Z0])
+    ff = fluid_force(zd, p[P_CF])
+    fc = -contact * p[P_CC] * zd
+    omega = p[P_OMEGA]
+    lam = p[P_LAM]
+    d = z - p[P_Z0]
+    tipv = tip_displacement(zd, lam, p[P_LEN])
+    slope = tip_slope(d, lam)
+    out[0] = zd
+    out[1] = (fm - fe + ff + fc) / p[P_MBAR]
+    out[2] = fm * zd
+    out[3] = -ff * zd
+    out[4] = -fc * zd
+    out[5] = thrust_integrand(tipv, slope, p[P_TSIGN])
+    out[6] = -h * tp * omega
+    out[7] = -tc * omega
+    out[8] = -tp * omega
+
+
+@kernel
+def event_value(kind, t, y, p):
+    """The function whose root is the event ``kind`` (see EV_*)."""
+    z = y[0]
+    zd = y[1]
+    z0 = p[P_Z0]
+    band = p[P_BAND]
+    if kind == EV_ENTER_TOP:
+        return z - (z0 + band)
+    if kind == EV_ENTER_ZD:
+        return zd if abs(z - z0) < band else 1.0
+    if kind == EV_EXIT_ZD or kind == EV_ZMIN or kind == EV_ZMAX:
+        return zd
+    if kind == EV_EXIT_BOTTOM:
+        return z - (z0 - band)
+    if kind == EV_TORQUE:
+        fm, tp, tc, u = magnetic(z, t, p)
+        return tp
+    if kind == EV_PENETRATION:
+        return z - (z0 - p[P_PENTOL])
+    return 1.0
+
+
+def active_events(contact: int, h: int, stop_on_penetration: bool):
+    """[(kind, direction, terminal)] watched in mode (contact, h)."""
+    torque_dir = 1 if h else -1
+    if contact:
+        ev = [(EV_EXIT_ZD, 1, True), (EV_EXIT_BOTTOM, -1, True), (EV_TORQUE, torque_dir, True)]
+    else:
+        ev = [(EV_ENTER_TOP, -1, True), (EV_ENTER_ZD, -1, True), (EV_TORQUE, torque_dir, True),
+              (EV_ZMIN, 1, False), (EV_ZMAX, -1, False)]
+    if stop_on_penetration:
+        ev.append((EV_PENETRATION, -1, True))
+    return ev
+
+
+def next_mode(kind: int, contact: int, h: int) -> tuple[int, int]:
+    """The mode after a terminal event of ``kind``."""
+    if kind in (EV_ENTER_TOP, EV_ENTER_ZD):
+        return 1, h
+    if kind in (EV_EXIT_ZD, EV_EXIT_BOTTOM):
+        return 0, h
+    if kind == EV_TORQUE:
+        return contact, 1 - h
+    return contact, h
+
+
+@kernel
+def initial_mode(t, y, p):
+    """(contact, h) consistent with the state at time t."""
+    z = y[0]
+    zd = y[1]
+    c = 1 if (zd < 0.0 and abs(z - p[P_Z0]) < p[P_BAND]) else 0
+    fm, tp, tc, u = magnetic(z, t, p)
+    return c, (1 if tp < 0.0 else 0)
+
+
+N_OUT = 16
+OUT_NAMES = ("F_m", "F_e", "F_f", "F_c", "T_paper", "T_complete", "U", "deflection", "tip_displacement",
+             "tip_velocity", "tip_slope", "thrust_integrand", "P_abs", "chi", "phase", "T_frozen")
+
+
+@kernel
+def outputs(t, z, zd, p, out):
+    """Instantaneous outputs at (t, z, z'), in the order of OUT_NAMES (SI)."""
+    fm, tp, tc, u = magnetic(z, t, p)
+    z0 = p[P_Z0]
+    lam = p[P_LAM]
+    chi = 1.0 if (zd < 0.0 and abs(z - z0) < p[P_BAND]) else 0.0
+    d = z - z0
+    tipv = tip_displacement(zd, lam, p[P_LEN])
+    slope = tip_slope(d, lam)
+    out[0] = fm
+    out[1] = p[P_KB] * d
+    out[2] = fluid_force(zd, p[P_CF])
+    out[3] = -chi * p[P_CC] * zd
+    out[4] = tp
+    out[5] = tc
+    out[6] = u
+    out[7] = d
+    out[8] = tip_displacement(d, lam, p[P_LEN])
+    out[9] = tipv
+    out[10] = slope
+    out[11] = thrust_integrand(tipv, slope, p[P_TSIGN])
+    out[12] = absorbed_power(tp, p[P_OMEGA])
+    out[13] = chi
+    out[14] = p[P_PHI0] + p[P_OMEGA] * t
+    f2, tf, tc2, u2 = magnetic(z0, t, p)
+    out[15] = tf
+
+
+@kernel
+def outputs_series(t, z, zd, p):
+    """Outputs for arrays of samples: shape (len(t), N_OUT)."""
+    n = t.shape[0]
+    res = np.empty((n, N_OUT))
+    for i in range(n):
+        outputs(t[i], z[i], zd[i], p, res[i])
+    return res
+
+
+@kernel
+def frozen_torque_series(phi, p):
+    """(F_m, T_paper, T_complete) with the flap frozen at z0, for rotor angles phi [rad]."""
+    n = phi.shape[0]
+    res = np.empty((n, 3))
+    nm = int(p[P_NM])
+    for i in range(n):
+        fm, tp, tc, u = rotor_interaction(p[P_Z0], phi[i], nm, p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p[N_SCALAR:N_SCALAR + nm])
+        res[i, 0] = fm
+        res[i, 1] = tp
+        res[i, 2] = tc
+    return res
+
+
+def auto_initial_phase(p: np.ndarray) -> float:
+    """Rotor angle phi_0 (of magnet 0) at which F_m(z0) turns from attraction to repulsion
+    as that magnet approaches the flap; -pi/N_m (mid-way) when F_m(z0) never changes sign."""
+    nm = int(p[P_NM])
+    half = math.pi / nm
+    alphas = np.linspace(half, 0.0, 2001)  # angle still to go before facing
+    f = frozen_torque_series(-alphas, p)[:, 0]
+    # last change from attraction (F<0) to repulsion (F>0) before facing
+    idx = np.nonzero((f[:-1] < 0.0) & (f[1:] >= 0.0))[0]
+    if idx.size == 0:
+        return -half
+    i = idx[-1]
+    g = lambda a: frozen_torque_series(np.array([-a]), p)[0, 0]
+    a = brentq(g, alphas[i + 1], alphas[i], xtol=1e-15, rtol=1e-14)
+    return -a
