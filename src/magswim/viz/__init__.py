@@ -1,0 +1,2 @@
+"""Plots and animations. matplotlib is imported only inside this package; nothing
+else in magswim imports it."""

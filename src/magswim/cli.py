@@ -1,0 +1,195 @@
+"""The ``magswim`` command line. Thin: parses, calls the API, prints."""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+from pathlib import Path
+from typing import Optional
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from .errors import MagswimError
+
+app = typer.Typer(add_completion=False, no_args_is_help=True,
+                  help="magswim: design and simulate magnetically actuated miniature swimming robots.")
+out_console = Console()
+err_console = Console(stderr=True)
+
+#: modules that add sub-commands with a ``register(app)`` function
+PLUGINS = ("magswim.cli_studies", "magswim.cli_calibrate", "magswim.cli_operator", "magswim.cli_web")
+
+
+def fail(exc: Exception) -> None:
+    err_console.print(f"[bold red]error:[/] {exc}")
+    raise typer.Exit(code=2)
+
+
+# (label, scalar key, display unit, scale)
+SUMMARY = [
+    ("spindle frequency", "frequency_Hz", "Hz", 1.0),
+    ("mean thrust, one flap", "thrust_per_flap_N", "mN", 1e3),
+    ("mean thrust, all flaps", "thrust_total_N", "mN", 1e3),
+    ("absorbed energy / revolution, one flap", "energy_per_revolution_per_flap_J", "mJ", 1e3),
+    ("absorbed energy / revolution, robot", "energy_per_revolution_robot_J", "mJ", 1e3),
+    ("mean absorbed power, one flap", "mean_absorbed_power_per_flap_W", "mW", 1e3),
+    ("peak MR torque, flap frozen (Fig. 7)", "peak_torque_frozen_Nm", "mN m", 1e3),
+    ("peak MR torque, flap moving (Fig. 8)", "peak_torque_moving_Nm", "mN m", 1e3),
+    ("peak torque with dipole couples", "peak_torque_complete_Nm", "mN m", 1e3),
+    ("net motor work / revolution, one flap", "motor_work_per_revolution_per_flap_J", "mJ", 1e3),
+    ("beats per minute", "beats_per_minute", "1/min", 1.0),
+    ("flap-magnet amplitude (peak-peak)", "amplitude_m", "mm", 1e3),
+    ("tip amplitude (peak-peak)", "tip_amplitude_m", "mm", 1e3),
+    ("max penetration below the wall", "max_penetration_m", "um", 1e6),
+    ("contact damping C_c", "contact_damping_Ns_per_m", "N s/m", 1.0),
+    ("periods to steady state", "periods_to_steady_state", "", 1.0),
+    ("steady cycle (periods)", "cycle_periods", "", 1.0),
+]
+
+
+def result_table(result) -> Table:
+    table = Table(title=f"{result.design.name}: {result.message}", title_justify="left")
+    table.add_column("output")
+    table.add_column("value", justify="right")
+    table.add_column("unit")
+    for label, key, unit, scale in SUMMARY:
+        if key in result.scalars:
+            v = result.scalars[key] * scale
+            table.add_row(label, f"{v:.4g}", unit)
+    s = result.solver
+    table.caption = (f"engine {s.get('engine')}, rtol {s.get('rtol'):g}, {s.get('nsteps')} steps, "
+                     f"{s.get('contact_rule_solves')} C_c-rule solves, {s.get('wall_time_s', 0):.2f} s")
+    return table
+
+
+def parse_frequency(text: Optional[str]) -> Optional[float]:
+    if text is None:
+        return None
+    from .units import parse_quantity
+
+    return parse_quantity(text.strip(), "Hz", "--frequency", example="5.2 Hz")
+
+
+@app.command()
+def simulate(
+    design_file: Path = typer.Argument(..., help="design TOML file"),
+    frequency: Optional[str] = typer.Option(None, "--frequency", "-f", help="spindle frequency, e.g. 5.2Hz (overrides the design)"),
+    out: Path = typer.Option(Path("magswim-out"), "--out", "-o", help="output directory for the .nc and .png files"),
+    no_plot: bool = typer.Option(False, "--no-plot", help="do not write the PNG"),
+    as_json: bool = typer.Option(False, "--json", help="print one JSON object (scalar keys carry their SI unit)"),
+    engine: Optional[str] = typer.Option(None, "--engine", help="integration engine (overrides solver.engine)"),
+    rtol: Optional[float] = typer.Option(None, "--rtol", help="relative tolerance (overrides solver.rtol)"),
+    csv: bool = typer.Option(False, "--csv", help="also write the time series as CSV"),
+):
+    """Simulate one design to its periodic steady state; print a table, write netCDF and a Fig. 6 PNG."""
+    from . import load_design
+    from .api import simulate as run
+
+    try:
+        design = load_design(design_file)
+        f = parse_frequency(frequency)
+        if as_json:
+            result = run(design, frequency=f, engine=engine, rtol=rtol)
+        else:
+            with err_console.status("solving to the periodic steady state..."):
+                result = run(design, frequency=f, engine=engine, rtol=rtol)
+    except MagswimError as exc:
+        fail(exc)
+    out.mkdir(parents=True, exist_ok=True)
+    stem = f"{result.design.name}_{result.design.drive.frequency:g}Hz"
+    files = {}
+    if result.timeseries.sizes:
+        files["netcdf"] = str(result.to_netcdf(out / f"{stem}.nc"))
+        if csv:
+            files["csv"] = str(result.to_csv(out / f"{stem}.csv"))
+        if not no_plot:
+            from .viz.plots import plot_dynamics
+
+            files["png"] = str(plot_dynamics(result, out / f"{stem}.png"))
+    if as_json:
+        d = result.to_dict()
+        d.update({f"file_{k}": v for k, v in files.items()})
+        sys.stdout.write(json.dumps(d, indent=2) + "\n")
+    else:
+        out_console.print(result_table(result))
+        for k, v in files.items():
+            out_console.print(f"wrote {k}: {v}")
+    if not result.ok:
+        err_console.print(f"[yellow]warning:[/] {result.status}: {result.message}")
+        if result.status in ("penetrated", "failed"):
+            raise typer.Exit(code=1)
+
+
+@app.command()
+def info(design_file: Path = typer.Argument(..., help="design TOML file")):
+    """Print the design and every derived quantity, with units."""
+    import dataclasses
+
+    from . import load_design
+    from .design.schema import SECTIONS, UNITS_OF_DERIVED
+    from .units import pretty
+
+    try:
+        design = load_design(design_file)
+    except MagswimError as exc:
+        fail(exc)
+    t = Table(title=f"design {design.name}", title_justify="left")
+    for c in ("field", "value", "meaning", "source"):
+        t.add_column(c)
+    for key in SECTIONS:
+        sec = getattr(design, key)
+        for f in dataclasses.fields(sec):
+            spec = f.metadata["spec"]
+            v = getattr(sec, f.name)
+            if v is None:
+                text = "(derived)"
+            elif isinstance(v, float):
+                text = pretty(v, spec.unit, spec.display)
+            else:
+                text = str(list(v) if isinstance(v, tuple) else v)
+            t.add_row(f"{key}.{f.name}", text, spec.doc, spec.source)
+    out_console.print(t)
+    dt = Table(title="derived quantities", title_justify="left")
+    for c in ("quantity", "value"):
+        dt.add_column(c)
+    der = design.derived
+    labels = {
+        "magnet_position": "magnet abscissa lambda", "beam_mass": "beam mass m_b", "equivalent_mass": "equivalent mass m-bar",
+        "added_mass": "added mass of water (option)", "second_moment": "second moment I", "stiffness": "stiffness k_b = 3EI/lambda^3",
+        "sound_speed": "beam sound speed c", "tau_p": "beam time tau_p = l/c", "tau_m": "flapping period tau_m = 1/(N_m f)",
+        "omega": "spindle speed omega", "magnet_radius": "rotor-magnet radius r_m", "rest_position": "rest position z0 = r_m + delta*",
+        "contact_band": "contact band delta_c", "penetration_tolerance": "penetration tolerance of the C_c rule",
+        "beat_threshold": "rise that makes a beat", "virtual_thickness": "virtual thickness t_v", "virtual_mass": "virtual mass m_v",
+        "fluid_coefficient": "C_d rho_f l w", "reynolds": "Reynolds estimate (paper)", "natural_frequency": "lumped natural frequency",
+        "first_mode_frequency": "first bending mode (clamped-free beam)", "flap_dipole_moment": "flap dipole moment",
+    }
+    for k, (unit, disp) in UNITS_OF_DERIVED.items():
+        dt.add_row(labels.get(k, k), pretty(getattr(der, k), unit, disp))
+    dt.add_row("tau_p / tau_m", f"{der.tau_p / der.tau_m:.3g}")
+    dt.add_row("rotor-magnet signs / flap sign", f"{list(der.rotor_signs)} / {der.flap_sign}")
+    out_console.print(dt)
+
+
+def _register_plugins():
+    for name in PLUGINS:
+        try:
+            mod = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue
+            raise
+        mod.register(app)
+
+
+_register_plugins()
+
+
+def main():
+    app()
+
+
+if __name__ == "__main__":
+    main()
