@@ -31,7 +31,7 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
              rtol: float | None = None) -> SimulationResult:
     """Solve the paper's flap model for ``design`` to its periodic steady state.
 
-    Keywords override the design: ``engine`` ("reference"), ``frequency``
+    Keywords override the design: ``engine`` ("fast", the default, or "reference"), ``frequency``
     (Hz, or a string with units such as ``"5.2 Hz"``), ``rtol``.
     """
     changes = {}
@@ -50,7 +50,8 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
     p = m.pack_parameters(design, cc, phase0)
     run = run_periodic(design, eng, p)
     solver = {
-        "engine": eng.name, "method": "RK45 (Dormand-Prince 5(4))", "rtol": design.solver.rtol,
+        "engine": eng.name, "method": getattr(eng, "method", "RK45 (Dormand-Prince 5(4))"), "rtol": design.solver.rtol,
+        "steady_path": run.stats.extra.get("steady_path", "march"),
         "nfev": run.stats.nfev, "nsteps": run.stats.nsteps, "nevents": run.stats.nevents,
         "contact_rule_solves": rule.solves if rule else 0,
     }

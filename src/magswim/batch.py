@@ -2,7 +2,13 @@
 
 One entry per design along the ``design`` dimension, every scalar output as a
 variable, and a ``status``/``message`` per design: a failing design never sinks
-the batch. Designs are solved in parallel on local cores.
+the batch.
+
+Designs whose ``solver.engine`` is "fast" (the default) are solved in one
+compiled call (:func:`magswim.engine._periodic.solve_batch`: C_c rule when
+'auto', periodic steady state, window, scalars), in parallel on numba threads.
+Designs that ask for the "reference" engine are solved one by one with
+:func:`magswim.simulate` (in a process pool when ``n_workers`` > 1).
 """
 
 from __future__ import annotations
@@ -17,6 +23,8 @@ import xarray as xr
 from .analysis.outputs import SCALARS
 from .design import Design
 
+_SCALAR_NAMES = list(SCALARS)
+
 
 def _solve_one(design: Design) -> tuple[dict, str, str]:
     from .api import simulate
@@ -28,28 +36,109 @@ def _solve_one(design: Design) -> tuple[dict, str, str]:
         return {}, "failed", f"{type(exc).__name__}: {exc}"
 
 
+def _status_message(code: int, stats: np.ndarray, sc: np.ndarray, design: Design) -> tuple[str, str]:
+    from .engine import _periodic as pr
+
+    n, cycle = int(stats[1]), int(stats[2])
+    if code == pr.DS_OK:
+        return "ok", f"periodic steady state (cycle of {cycle} period(s)) after {n} periods"
+    if code == pr.DS_NOT_PERIODIC:
+        return "not_periodic", f"no periodic steady state within solver.max_periods = {design.solver.max_periods}"
+    if code == pr.DS_PENETRATED:
+        return "penetrated", "the flap magnet went through the wall (below z0 - delta_c): raise contact.damping"
+    if code == pr.DS_STOPPED:
+        return "stopped", "stopped at the first penetration beyond the tolerance"
+    if code == pr.DS_NO_CC:
+        return "failed", "RuntimeError: contact.damping: no C_c prevents penetration (contact rule)"
+    if code == pr.DS_EVENTS:
+        return "failed", "too many events in one run (event buffer full)"
+    return "failed", "integration failed (step size too small)"
+
+
+def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: int,
+               progress: Callable[[int], None] | None, done: list[int]) -> None:
+    """Solve designs[idx] with the compiled batch; fill results[i]."""
+    import numba
+
+    from .engine import _periodic as pr
+    from .engine.fast import design_rows
+
+    rows = []
+    good = []
+    for i in idx:
+        try:
+            rows.append(design_rows(designs[i]))
+            good.append(i)
+        except Exception as exc:  # bad design: report it, keep the others
+            results[i] = ({}, "failed", f"{type(exc).__name__}: {exc}")
+            done[0] += 1
+    if not good:
+        return
+    width = max(r[0].shape[0] for r in rows)
+    P = np.zeros((len(good), width))
+    for k, (p, _q) in enumerate(rows):
+        P[k, :p.shape[0]] = p
+    Q = np.array([q for _p, q in rows])
+    SC = np.full((len(good), pr.N_SC), np.nan)
+    ST = np.zeros((len(good), 8))
+    threads = max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS))
+    chunk = len(good) if progress is None else max(4 * threads, -(-len(good) // 20))
+    old = numba.get_num_threads()
+    try:
+        numba.set_num_threads(threads)
+        for a in range(0, len(good), chunk):
+            b = min(len(good), a + chunk)
+            if threads == 1:
+                pr.solve_batch_serial(P[a:b], Q[a:b], 16384, SC[a:b], ST[a:b])
+            else:
+                pr.solve_batch(P[a:b], Q[a:b], 16384, SC[a:b], ST[a:b])
+            for k in range(a, b):
+                i = good[k]
+                status, message = _status_message(int(ST[k, 0]), ST[k], SC[k], designs[i])
+                sc = {name: float(v) for name, v in zip(_SCALAR_NAMES, SC[k]) if not np.isnan(v)}
+                for name in ("periods_to_steady_state", "cycle_periods"):
+                    if name in sc:
+                        sc[name] = int(sc[name])
+                results[i] = (sc, status, message)
+            done[0] += b - a
+            if progress:
+                progress(done[0])
+    finally:
+        numba.set_num_threads(old)
+
+
 def simulate_many(designs: Sequence[Design] | Iterable[Design], *, n_workers: int | None = None,
                   progress: Callable[[int], None] | None = None) -> xr.Dataset:
     """Solve every design; returns scalars per design (``design`` dimension).
 
-    ``n_workers``: processes to use (default: all cores; 1 = in this process).
-    ``progress``: called with the number of designs finished so far.
+    ``n_workers``: threads (fast engine) or processes (reference engine) to use
+    (default: all cores; 1 = in this thread). ``progress``: called with the number of
+    designs finished so far (after each chunk).
     """
     designs = list(designs)
     n = len(designs)
     n_workers = n_workers or os.cpu_count() or 1
     results: list = [None] * n
-    if n_workers == 1 or n <= 1:
-        for i, d in enumerate(designs):
-            results[i] = _solve_one(d)
-            if progress:
-                progress(i + 1)
-    else:
-        with ProcessPoolExecutor(max_workers=n_workers) as pool:
-            for i, res in enumerate(pool.map(_solve_one, designs, chunksize=max(1, n // (4 * n_workers)))):
-                results[i] = res
+    fast = [i for i, d in enumerate(designs) if getattr(d.solver, "engine", "fast") == "fast"]
+    slow = [i for i, d in enumerate(designs) if getattr(d.solver, "engine", "fast") != "fast"]
+    done = [0]
+    if fast:
+        _fast_rows(designs, fast, results, n_workers, progress, done)
+    if slow:
+        if n_workers == 1 or len(slow) <= 1:
+            for i in slow:
+                results[i] = _solve_one(designs[i])
+                done[0] += 1
                 if progress:
-                    progress(i + 1)
+                    progress(done[0])
+        else:
+            with ProcessPoolExecutor(max_workers=n_workers) as pool:
+                chunks = max(1, len(slow) // (4 * n_workers))
+                for i, res in zip(slow, pool.map(_solve_one, [designs[i] for i in slow], chunksize=chunks)):
+                    results[i] = res
+                    done[0] += 1
+                    if progress:
+                        progress(done[0])
     return results_to_dataset(results)
 
 

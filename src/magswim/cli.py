@@ -80,7 +80,7 @@ def simulate(
     out: Path = typer.Option(Path("magswim-out"), "--out", "-o", help="output directory for the .nc and .png files"),
     no_plot: bool = typer.Option(False, "--no-plot", help="do not write the PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object (scalar keys carry their SI unit)"),
-    engine: Optional[str] = typer.Option(None, "--engine", help="integration engine (overrides solver.engine)"),
+    engine: Optional[str] = typer.Option(None, "--engine", help="integration engine: fast (compiled, default) or reference (scipy); overrides solver.engine"),
     rtol: Optional[float] = typer.Option(None, "--rtol", help="relative tolerance (overrides solver.rtol)"),
     csv: bool = typer.Option(False, "--csv", help="also write the time series as CSV"),
 ):

@@ -24,6 +24,7 @@ class DesignError(MagswimError, ValueError):
         self.field = field
         self.value = value
         self.allowed = allowed
+        self.hint = hint
         msg = f"{field}: must be {allowed}; instead received {value!r}"
         if hint:
             msg += f". {hint}"

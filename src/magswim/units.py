@@ -54,6 +54,8 @@ def parse_quantity(value, si_unit: str, field: str, example: str | None = None) 
     if isinstance(value, numbers.Real):
         out = float(value)
     elif isinstance(value, (str, pint.Quantity)):
+        if isinstance(value, str) and not any(ch.isdigit() for ch in value):
+            raise DesignError(field, value, allowed, hint="a number is needed (a bare unit is not a value)")
         try:
             q = Q_(value) if isinstance(value, str) else value
         except Exception as exc:  # pint raises many kinds of errors on bad strings

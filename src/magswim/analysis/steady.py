@@ -67,7 +67,12 @@ def _steady_cycle(states, ranges, tol, max_cycle):
 
 def run_periodic(design, engine: Engine, p: np.ndarray, stop_on_penetration: bool = False,
                  with_window: bool = True) -> PeriodicRun:
-    """Integrate ``design`` (parameters ``p``) to its periodic steady state."""
+    """Integrate ``design`` (parameters ``p``) to its periodic steady state.
+
+    An engine with its own compiled driver (``engine.run_periodic``, the fast engine)
+    runs the same algorithm there; tests check the two drivers agree."""
+    if hasattr(engine, "run_periodic"):
+        return engine.run_periodic(design, p, stop_on_penetration=stop_on_penetration, with_window=with_window)
     sol = design.solver
     tau = design.derived.tau_m
     y = np.zeros(m.N_STATE)

@@ -105,7 +105,12 @@ def parse_value(path: str, raw, spec: Spec):
         raise DesignError(path, raw, spec.allowed())
     if spec.kind == "quantity_or_auto" and isinstance(raw, str) and raw.strip() == "auto":
         return "auto"
-    val = parse_quantity(raw, spec.unit, path, example=_example(spec))
+    try:
+        val = parse_quantity(raw, spec.unit, path, example=_example(spec))
+    except DesignError as err:
+        if spec.kind == "quantity_or_auto":
+            raise DesignError(path, raw, "'auto' or " + err.allowed) from None
+        raise
     _check_range(path, val, raw, spec)
     return val
 

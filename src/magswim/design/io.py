@@ -57,7 +57,7 @@ def load_design(path: str | Path) -> Design:
     try:
         return design_from_mapping(data, name=path.stem)
     except DesignError as exc:
-        raise DesignError(exc.field, exc.value, exc.allowed + f" (in {path})") from None
+        raise DesignError(exc.field, exc.value, exc.allowed, (exc.hint + " " if exc.hint else "") + f"(in {path})") from None
 
 
 def _toml_value(path: str, value):

@@ -125,7 +125,7 @@ class Solver(Section):
     """Integration and steady-state settings."""
 
     _name = "solver"
-    engine: str = spec_field("reference", kind="choice", choices=("reference",), doc="integration engine", source="paper: Dormand-Prince RK45")
+    engine: str = spec_field("fast", kind="choice", choices=("fast", "reference"), doc="integration engine: 'fast' (compiled Dormand-Prince 5(4), the reference's algorithm step for step, with shooting for the steady state) or 'reference' (scipy solve_ivp RK45)", source="paper: Dormand-Prince RK45")
     rtol: float = spec_field(1e-8, unit="", lo=0.0, hi=0.1, doc="relative tolerance", source="assumption")
     steady_tolerance: float = spec_field(1e-6, unit="", lo=0.0, hi=0.5, doc="periodic steady state: state after a cycle repeats to this fraction of its range", source="assumption")
     max_periods: int = spec_field(400, kind="int", lo=2, lo_open=False, hi=100000, doc="most flapping periods tau_m integrated while looking for the steady state", source="assumption")
@@ -218,11 +218,12 @@ class Design:
     # ---------------------------------------------------------------- checks
     def _check(self) -> None:
         f, m, r = self.flap, self.magnets, self.rotor
+        if f.magnet_position is None and m.length >= 2 * f.length:
+            raise DesignError("magnets.length", m.length, f"< 2 x flap.length = {2 * f.length:g} m (the default "
+                              "magnet_position l - a/2 must be positive)")
         lam = self.derived.magnet_position
         if lam > f.length:
             raise DesignError("flap.magnet_position", lam, f"<= flap.length = {f.length:g} m (the magnet must sit on the flap)")
-        if f.magnet_position is None and m.length >= 2 * f.length:
-            raise DesignError("magnets.length", m.length, f"< 2 x flap.length = {2 * f.length:g} m")
         if r.closest_distance < m.thickness:
             raise DesignError(
                 "rotor.closest_distance", r.closest_distance,

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 from .base import Advance, Engine, EngineStats
+from .fast import FastEngine
 from .reference import ReferenceEngine
 
-ENGINES = {"reference": ReferenceEngine}
+ENGINES = {"fast": FastEngine, "reference": ReferenceEngine}
 
 
 def get_engine(name: str, rtol: float) -> Engine:
@@ -18,4 +19,4 @@ def get_engine(name: str, rtol: float) -> Engine:
     return cls(rtol)
 
 
-__all__ = ["Advance", "Engine", "EngineStats", "ReferenceEngine", "ENGINES", "get_engine"]
+__all__ = ["Advance", "Engine", "EngineStats", "ReferenceEngine", "FastEngine", "ENGINES", "get_engine"]

@@ -130,28 +130,56 @@ def event_value(kind, t, y, p):
     return 1.0
 
 
-def active_events(contact: int, h: int, stop_on_penetration: bool):
-    """[(kind, direction, terminal)] watched in mode (contact, h)."""
+@kernel
+def watched_events(contact, h, stop_on_penetration, kinds, dirs, terms):
+    """Fill ``kinds``/``dirs``/``terms`` (int arrays of length >= 6) with the events watched
+    in mode (contact, h); returns how many. The one definition of the mode logic: the
+    reference engine (through :func:`active_events`) and the compiled engine both use it."""
     torque_dir = 1 if h else -1
+    n = 0
     if contact:
-        ev = [(EV_EXIT_ZD, 1, True), (EV_EXIT_BOTTOM, -1, True), (EV_TORQUE, torque_dir, True)]
+        kinds[0], dirs[0], terms[0] = EV_EXIT_ZD, 1, 1
+        kinds[1], dirs[1], terms[1] = EV_EXIT_BOTTOM, -1, 1
+        kinds[2], dirs[2], terms[2] = EV_TORQUE, torque_dir, 1
+        n = 3
     else:
-        ev = [(EV_ENTER_TOP, -1, True), (EV_ENTER_ZD, -1, True), (EV_TORQUE, torque_dir, True),
-              (EV_ZMIN, 1, False), (EV_ZMAX, -1, False)]
+        kinds[0], dirs[0], terms[0] = EV_ENTER_TOP, -1, 1
+        kinds[1], dirs[1], terms[1] = EV_ENTER_ZD, -1, 1
+        kinds[2], dirs[2], terms[2] = EV_TORQUE, torque_dir, 1
+        kinds[3], dirs[3], terms[3] = EV_ZMIN, 1, 0
+        kinds[4], dirs[4], terms[4] = EV_ZMAX, -1, 0
+        n = 5
     if stop_on_penetration:
-        ev.append((EV_PENETRATION, -1, True))
-    return ev
+        kinds[n], dirs[n], terms[n] = EV_PENETRATION, -1, 1
+        n += 1
+    return n
 
 
-def next_mode(kind: int, contact: int, h: int) -> tuple[int, int]:
-    """The mode after a terminal event of ``kind``."""
-    if kind in (EV_ENTER_TOP, EV_ENTER_ZD):
+@kernel
+def mode_after(kind, contact, h):
+    """(contact, h) after a terminal event of ``kind`` in mode (contact, h)."""
+    if kind == EV_ENTER_TOP or kind == EV_ENTER_ZD:
         return 1, h
-    if kind in (EV_EXIT_ZD, EV_EXIT_BOTTOM):
+    if kind == EV_EXIT_ZD or kind == EV_EXIT_BOTTOM:
         return 0, h
     if kind == EV_TORQUE:
         return contact, 1 - h
     return contact, h
+
+
+def active_events(contact: int, h: int, stop_on_penetration: bool):
+    """[(kind, direction, terminal)] watched in mode (contact, h) (see :func:`watched_events`)."""
+    kinds = np.zeros(8, np.int64)
+    dirs = np.zeros(8, np.int64)
+    terms = np.zeros(8, np.int64)
+    n = watched_events(int(contact), int(h), bool(stop_on_penetration), kinds, dirs, terms)
+    return [(int(kinds[i]), int(dirs[i]), bool(terms[i])) for i in range(n)]
+
+
+def next_mode(kind: int, contact: int, h: int) -> tuple[int, int]:
+    """The mode after a terminal event of ``kind`` (see :func:`mode_after`)."""
+    c, hh = mode_after(int(kind), int(contact), int(h))
+    return int(c), int(hh)
 
 
 @kernel

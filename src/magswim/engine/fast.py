@@ -1,0 +1,152 @@
+"""The fast engine: the reference engine's algorithm, compiled with numba.
+
+:class:`FastEngine` implements :meth:`Engine.advance` with the compiled
+Dormand-Prince 5(4) of :mod:`magswim.engine._dp45` (scipy's RK45 error control,
+dense output and event location, mirrored step for step), calling the model's own
+kernels. The whole periodic-steady-state run and the batch path are compiled as
+well (:mod:`magswim.engine._periodic`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..physics import model as m
+from . import _dp45, _periodic
+from .base import Advance, Engine, state_scales
+
+_STATUS = {_dp45.ST_OK: "ok", _dp45.ST_PENETRATED: "penetrated", _dp45.ST_FAILED: "failed",
+           _dp45.ST_TOO_MANY: "failed"}
+_MESSAGE = {
+    _dp45.ST_OK: "",
+    _dp45.ST_PENETRATED: "the flap magnet went through the wall (below z0 - delta_c): raise contact.damping",
+    _dp45.ST_FAILED: "required step size is less than spacing between numbers",
+    _dp45.ST_TOO_MANY: "too many mode switches in one interval",
+}
+_NO_SAMPLES = np.zeros(0)
+
+
+class FastEngine(Engine):
+    """Compiled Dormand-Prince 5(4), scipy's error control, exact event location (SI)."""
+
+    name = "fast"
+    method = "RK45 (Dormand-Prince 5(4)), compiled"
+
+    def advance(self, p, y, contact, h, t0, t1, sample_times=None, stop_on_penetration=False) -> Advance:
+        p = np.ascontiguousarray(p, dtype=float)
+        atol = self.rtol * state_scales(p)
+        st = _NO_SAMPLES if sample_times is None else np.ascontiguousarray(sample_times, dtype=float)
+        samples = np.full((st.shape[0], 2), np.nan)
+        y_out = np.empty(m.N_STATE)
+        ext = np.empty(4)
+        cap = 256
+        while True:
+            ev = np.empty((cap, 4))
+            t, c, hh, n_ev, stopped, status, nfev, nsteps, nrej = _dp45.advance(
+                p, np.asarray(y, dtype=float), int(contact), int(h), float(t0), float(t1), float(self.rtol), atol, st,
+                bool(stop_on_penetration), ev, samples, y_out, ext)
+            if n_ev <= cap:
+                break
+            cap = 2 * n_ev
+        events = [(float(ev[i, 0]), int(ev[i, 1]), float(ev[i, 2]), float(ev[i, 3])) for i in range(n_ev)]
+        return Advance(y=y_out, contact=int(c), h=int(hh), t=float(t), events=events,
+                       samples=samples if sample_times is not None else None,
+                       zmin=float(ext[0]), zmax=float(ext[1]), zdmin=float(ext[2]), zdmax=float(ext[3]),
+                       stopped=bool(stopped), nfev=int(nfev), nsteps=int(nsteps), nrejected=int(nrej),
+                       status=_STATUS[status], message=_MESSAGE[status])
+
+    # ---------------------------------------------------------------- whole runs, compiled
+    def __init__(self, rtol: float = 1e-8, shooting: bool = True):
+        super().__init__(rtol)
+        self.shooting = shooting
+
+    def run_periodic(self, design, p, stop_on_penetration=False, with_window=True):
+        """analysis.steady.run_periodic, compiled (see :mod:`magswim.engine._periodic`).
+
+        The march is accelerated by secant-Newton shooting unless ``shooting=False`` or
+        ``stop_on_penetration`` (the C_c rule checks the whole transient, as the reference does).
+        The path taken is in ``run.stats.extra["steady_path"]``."""
+        from ..analysis.steady import PeriodicRun
+        from ..engine.base import EngineStats
+
+        sol = design.solver
+        tau = design.derived.tau_m
+        p = np.ascontiguousarray(p, dtype=float)
+        atol = self.rtol * state_scales(p)
+        shoot = self.shooting and not stop_on_penetration
+        y = np.empty(m.N_STATE)
+        info = np.empty(12)
+        cap = 1024
+        while True:
+            ev = np.empty((cap, 4))
+            st = _periodic.steady(p, float(self.rtol), atol, tau, int(sol.max_periods), float(sol.steady_tolerance),
+                                  int(sol.max_cycle), bool(stop_on_penetration), bool(shoot), ev, y, info)
+            if int(info[9]) <= cap:
+                break
+            cap = 2 * int(info[9])
+        n, cycle, n_ev = int(info[0]), int(info[1]), int(info[9])
+        events = [(float(ev[i, 0]), int(ev[i, 1]), float(ev[i, 2]), float(ev[i, 3])) for i in range(n_ev)]
+        stats = EngineStats(nfev=int(info[7]), nsteps=int(info[8]), nevents=n_ev)
+        stats.extra["steady_path"] = "shooting" if int(info[10]) == _periodic.PATH_SHOOTING else "march"
+        zmin_run, zmax_run = float(info[5]), float(info[6])
+        status = _periodic.RUN_STATUS[st]
+        if st in (_periodic.RS_STOPPED, _periodic.RS_PENETRATED, _periodic.RS_FAILED):
+            msg = {"stopped": "stopped at the first penetration beyond the tolerance",
+                   "penetrated": _MESSAGE[_dp45.ST_PENETRATED], "failed": "integration failed"}[status]
+            t_end = float(info[11])
+            return PeriodicRun(p, status, msg, n, 0, False, tau, t_end, t_end, y, y, np.zeros(0), np.zeros((0, 2)), events,
+                               zmin_run, zmax_run, zmin_run, zmax_run, stats)
+        steady = cycle > 0
+        message = (f"periodic steady state (cycle of {cycle} period(s)) after {n} periods" if steady
+                   else f"no periodic steady state within solver.max_periods = {sol.max_periods}")
+        if not steady:
+            cycle = sol.max_cycle
+        if not with_window:
+            return PeriodicRun(p, status, message, n, cycle, steady, tau, n * tau, n * tau, y, y, np.zeros(0),
+                               np.zeros((0, 2)), events, zmin_run, zmax_run, zmin_run, zmax_run, stats)
+        k = cycle * sol.average_cycles
+        t0, t1 = n * tau, (n + k) * tau
+        sample_t = _periodic.window_times(t0, t1, k, tau, sol.samples_per_period)
+        adv = self.advance(p, y, int(info[3]), int(info[4]), t0, t1, sample_times=sample_t)
+        stats.add(adv)
+        events.extend(adv.events)
+        if adv.status != "ok":
+            status, message = adv.status, adv.message
+        return PeriodicRun(p, status, message, n, cycle, steady, tau, t0, t1, y.copy(), adv.y.copy(), sample_t, adv.samples,
+                           events, min(zmin_run, adv.zmin), max(zmax_run, adv.zmax), adv.zmin, adv.zmax, stats)
+
+
+def design_rows(design, phase0=None):
+    """(p, q): packed parameters and the settings row of :func:`_periodic.solve_design` (SI).
+
+    ``p`` carries the design's C_c (0 when 'auto': the rule sets it)."""
+    from ..api import initial_phase
+
+    d = design.derived
+    if phase0 is None:
+        phase0 = initial_phase(design)
+    auto = design.contact.damping == "auto"
+    cc = 0.0 if auto else float(design.contact.damping)
+    p = m.pack_parameters(design, cc, phase0)
+    q = np.zeros(_periodic.N_Q)
+    sol = design.solver
+    v = max(design.fluid.reference_stroke, d.contact_band) / (d.tau_m / 2)
+    q[_periodic.Q_F] = design.drive.frequency
+    q[_periodic.Q_NF] = design.body.n_flaps
+    q[_periodic.Q_MV] = d.virtual_mass
+    q[_periodic.Q_BEAT] = d.beat_threshold
+    q[_periodic.Q_TAU] = d.tau_m
+    q[_periodic.Q_TAUP] = d.tau_p
+    q[_periodic.Q_RE] = d.reynolds
+    q[_periodic.Q_C0] = d.equivalent_mass * v / d.contact_band
+    q[_periodic.Q_PREC] = design.contact.damping_precision
+    q[_periodic.Q_AUTO] = 1.0 if auto else 0.0
+    q[_periodic.Q_CC] = cc
+    q[_periodic.Q_MAXP] = sol.max_periods
+    q[_periodic.Q_STOL] = sol.steady_tolerance
+    q[_periodic.Q_MAXC] = sol.max_cycle
+    q[_periodic.Q_AVG] = sol.average_cycles
+    q[_periodic.Q_SPP] = sol.samples_per_period
+    q[_periodic.Q_RTOL] = sol.rtol
+    q[_periodic.Q_SHOOT] = 1.0
+    return p, q

@@ -1,0 +1,402 @@
+"""Design sweeps: many variants of one design, solved in chunks, saved as they arrive.
+
+``sweep(design, vary=["drive.frequency=2Hz:9Hz:0.25Hz", "flap.length=20mm,25mm"], out="s.nc")``
+returns an ``xarray.Dataset`` with one dimension per varied field (a ``sample``
+dimension for sampling plans), every scalar output of
+:data:`magswim.analysis.outputs.SCALARS` as a variable (SI, with ``units``), a
+``status``/``message`` per point, and the base design (TOML) and the plan in the
+attributes.
+
+Solving goes through :func:`magswim.batch.simulate_many`, chunk by chunk: on the local
+cores by default, or on a Dask distributed cluster (``client=`` a
+``distributed.Client`` or a scheduler address such as ``"tcp://host:8786"``).
+
+Nothing is lost: with ``out`` given, each finished chunk is written at once to
+``<out>.partial/`` (one ``.npz`` per chunk, written to a temporary name and renamed
+atomically) beside a manifest holding a hash of the base design and the plan. A sweep
+stopped at any moment (Ctrl-C, a kill, a crash) and started again with the same
+arguments computes only the missing points; a changed command is refused instead of
+mixing results. The final file is assembled from the chunk files, so it is the same
+whether the run was interrupted or not.
+
+A point whose design is invalid (e.g. a flap shorter than its magnet position) gets
+status ``"invalid"`` and the error as its message; it does not stop the sweep.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+import xarray as xr
+
+from ..analysis.outputs import SCALARS
+from ..design import Design, load_design
+from ..design.io import design_to_toml
+from ..errors import MagswimError
+from .plans import Plan, SweepError, plan_from_options, spec_hash
+
+FORMAT = 1
+STATUS_INVALID = "invalid"
+
+Progress = Callable[[int, int], None]
+
+
+# --------------------------------------------------------------------------- solving
+def solve_chunk(base: Design, changes: Sequence[dict], n_workers: int | None = 1,
+                progress: Callable[[int], None] | None = None) -> dict[str, np.ndarray]:
+    """Solve the variants ``base.with_changes(c)`` for every ``c`` in ``changes``.
+
+    Returns one array per scalar of ``SCALARS`` (SI, NaN where not solved) plus
+    ``status`` and ``message`` (unicode arrays). Invalid variants get status
+    ``"invalid"``; the others are solved by :func:`magswim.batch.simulate_many`.
+    ``progress`` is called with the number of points of this chunk finished so far.
+    This is the task a Dask worker runs.
+    """
+    from ..batch import simulate_many
+
+    n = len(changes)
+    status = [""] * n
+    message = [""] * n
+    designs, where = [], []
+    for i, ch in enumerate(changes):
+        try:
+            designs.append(base.with_changes(ch))
+            where.append(i)
+        except MagswimError as exc:
+            status[i], message[i] = STATUS_INVALID, str(exc)
+    n_invalid = n - len(designs)
+    out = {k: np.full(n, np.nan) for k in SCALARS}
+    if n_invalid and progress:
+        progress(n_invalid)
+    if designs:
+        cb = (lambda k: progress(n_invalid + k)) if progress else None
+        ds = simulate_many(designs, n_workers=n_workers, progress=cb)
+        w = np.asarray(where)
+        for k in SCALARS:
+            if k in ds:
+                out[k][w] = np.asarray(ds[k].values, float)
+        for j, i in enumerate(where):
+            status[i] = str(ds["status"].values[j])
+            message[i] = str(ds["message"].values[j])
+    out["status"] = np.array(status, dtype=str)
+    out["message"] = np.array(message, dtype=str)
+    return out
+
+
+def default_chunk_size(n_points: int) -> int:
+    """About 20 chunks, each of 64 to 1024 points (fewer when the sweep is smaller)."""
+    return int(min(max(math.ceil(n_points / 20), 64), 1024, max(n_points, 1)))
+
+
+# --------------------------------------------------------------------------- storage
+class _MemoryStore:
+    def __init__(self, n: int):
+        self.n = n
+        self.chunks: list[tuple[np.ndarray, dict]] = []
+
+    def done_mask(self) -> np.ndarray:
+        return np.zeros(self.n, bool)
+
+    def write(self, index: np.ndarray, values: dict) -> None:
+        self.chunks.append((index, values))
+
+    def read_all(self):
+        return iter(self.chunks)
+
+
+class _PartialStore:
+    """``<out>.partial/``: ``manifest.json`` + ``chunk-<first index>.npz`` files."""
+
+    def __init__(self, out: Path, manifest: dict, restart: bool):
+        self.out = out
+        self.dir = out.with_name(out.name + ".partial")
+        self.n = manifest["n_points"]
+        mpath = self.dir / "manifest.json"
+        if self.dir.exists() and restart:
+            shutil.rmtree(self.dir)
+        if self.dir.exists():
+            try:
+                old = json.loads(mpath.read_text())
+            except (OSError, ValueError):
+                old = None
+            if old is None or old.get("hash") != manifest["hash"] or old.get("format") != FORMAT:
+                raise SweepError(
+                    "--out", str(out), "the output of this same sweep, or a new path",
+                    f"{self.dir} holds a partial sweep of a different design or plan; run the original command to "
+                    "finish it, or pass --restart (restart=True) to discard it",
+                )
+        else:
+            self.dir.mkdir(parents=True)
+            _atomic_write(mpath, json.dumps(manifest, indent=1).encode())
+
+    def _files(self):
+        return sorted(self.dir.glob("chunk-*.npz"))
+
+    def done_mask(self) -> np.ndarray:
+        mask = np.zeros(self.n, bool)
+        for f in self._files():
+            with np.load(f) as z:
+                mask[z["index"]] = True
+        return mask
+
+    def write(self, index: np.ndarray, values: dict) -> None:
+        fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=".tmp-", suffix=".npz")
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, index=index, **values)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.dir / f"chunk-{int(index[0]):012d}.npz")
+
+    def read_all(self):
+        for f in self._files():
+            with np.load(f) as z:
+                yield z["index"], {k: z[k] for k in z.files if k != "index"}
+
+    def remove(self) -> None:
+        shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _atomic_write(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=".tmp-")
+    with os.fdopen(fd, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def partial_dir(out: str | Path) -> Path:
+    """Where the chunks of a sweep writing ``out`` are kept until it completes."""
+    out = Path(out)
+    return out.with_name(out.name + ".partial")
+
+
+# --------------------------------------------------------------------------- assembly
+def _coord_attrs(path: str) -> dict:
+    from ..design import spec_of
+
+    spec = spec_of(path)
+    return {"units": spec.unit or "1", "long_name": spec.doc, "display_units": spec.display or spec.unit or "1",
+            "design_field": path}
+
+
+def assemble(base: Design, plan: Plan, chunks, digest: str) -> xr.Dataset:
+    """The sweep's Dataset from the chunk results (``(index, values)`` pairs)."""
+    n = plan.n_points
+    flat = {k: np.full(n, np.nan) for k in SCALARS}
+    status = np.full(n, "", dtype=object)
+    message = np.full(n, "", dtype=object)
+    seen = np.zeros(n, bool)
+    for index, vals in chunks:
+        for k in SCALARS:
+            flat[k][index] = vals[k]
+        status[index] = vals["status"].astype(object)
+        message[index] = vals["message"].astype(object)
+        seen[index] = True
+    if not seen.all():
+        raise SweepError("sweep", f"{int(seen.sum())} of {n} points", "complete before it is assembled (internal error)")
+    shape = plan.shape
+    if plan.kind == "grid":
+        dims = plan.paths
+        coords = {a.path: (a.path, np.asarray(a.values), _coord_attrs(a.path)) for a in plan.axes}
+    else:
+        dims = ("sample",)
+        values = plan.sample_values()
+        coords = {"sample": ("sample", np.arange(n), {"long_name": f"{plan.method} sample point"})}
+        coords.update({p: ("sample", values[p], _coord_attrs(p)) for p in plan.paths})
+    data = {k: (dims, flat[k].reshape(shape), {"units": u, "long_name": d}) for k, (u, d) in SCALARS.items()}
+    data["status"] = (dims, status.reshape(shape), {"long_name": "ok, not_periodic, penetrated, failed, stopped or invalid"})
+    data["message"] = (dims, message.reshape(shape), {"long_name": "solver or validation message"})
+    from .. import __version__
+
+    counts = {s: int((status == s).sum()) for s in sorted(set(status))}
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs = {
+        "title": f"magswim sweep of {base.name} over " + ", ".join(plan.paths),
+        "Conventions": "CF-1.8",
+        "design_toml": design_to_toml(base),
+        "sweep_plan": json.dumps(plan.to_dict()),
+        "sweep_hash": digest,
+        "n_points": n,
+        "status_counts": json.dumps(counts),
+        "magswim_version": __version__,
+        "note": "all values SI; the varied fields are coordinates (units in their attributes)",
+    }
+    return ds
+
+
+def _write_final(ds: xr.Dataset, out: Path) -> None:
+    tmp = out.with_name(".tmp-" + out.name)
+    if tmp.exists():
+        shutil.rmtree(tmp) if tmp.is_dir() else tmp.unlink()
+    if out.suffix == ".zarr":
+        import warnings
+
+        enc = ds.copy()
+        for k in ("status", "message"):
+            enc[k] = enc[k].astype(str)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            enc.to_zarr(tmp, mode="w", consolidated=False)
+        if out.exists():
+            shutil.rmtree(out)
+        os.replace(tmp, out)
+    else:
+        ds.to_netcdf(tmp)
+        os.replace(tmp, out)
+
+
+def load_sweep(path: str | Path) -> xr.Dataset:
+    """Read a sweep written by :func:`sweep` (``.nc`` or ``.zarr``) into memory."""
+    path = Path(path)
+    if path.suffix == ".zarr":
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return xr.open_zarr(path, consolidated=False).load()
+    return xr.load_dataset(path)
+
+
+# --------------------------------------------------------------------------- driver
+def sweep(design: Design | str | Path, plan: Plan | None = None, *, vary: Sequence[str] = (),
+          sample: str | None = None, ranges: Sequence[str] = (), seed: int | None = 0, magnet_at_tip: bool = False,
+          out: str | Path | None = None, chunk_size: int | None = None, n_workers: int | None = None,
+          client=None, progress: Progress | None = None, restart: bool = False,
+          overwrite: bool = False) -> xr.Dataset:
+    """Solve every point of a sweep; returns (and with ``out``, writes) the Dataset.
+
+    ``plan``: a :class:`~magswim.studies.plans.Plan`, or give ``vary`` (grid specs
+    ``"path=start:stop:step"`` / ``"path=a,b,c"``) or ``sample="lhs:200"`` with ``ranges``
+    (``"path=lo:hi"``) and ``seed``. ``magnet_at_tip``: keep the flap magnet at the free end
+    (``flap.magnet_position = flap.length - magnets.length/2``) at every point.
+    ``out``: ``.nc`` (netCDF) or ``.zarr``; results go to ``<out>.partial/`` chunk by chunk and
+    a rerun resumes. ``restart``: discard a partial sweep of a different command.
+    ``overwrite``: replace an existing ``out`` made by a different command.
+    ``chunk_size``: points per chunk (default :func:`default_chunk_size`).
+    ``n_workers``: local processes (default all cores). ``client``: a ``distributed.Client``
+    or scheduler address; each chunk then runs on a worker with ``n_workers=1``.
+    ``progress(done, total)`` is called as points finish.
+    """
+    if isinstance(design, (str, Path)):
+        design = load_design(design)
+    if not isinstance(design, Design):
+        raise SweepError("design", design, "a magswim Design or the path of a design file")
+    if plan is None:
+        plan = plan_from_options(vary, sample, ranges, seed, magnet_at_tip)
+    elif not isinstance(plan, Plan):
+        raise SweepError("plan", plan, "a magswim.studies.plans.Plan")
+    if chunk_size is not None and (isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1):
+        raise SweepError("--chunk-size", chunk_size, "a positive integer")
+    if n_workers is not None and (not isinstance(n_workers, int) or n_workers < 1):
+        raise SweepError("--workers", n_workers, "a positive integer")
+    total = plan.n_points
+    digest = spec_hash(design, plan)
+    chunk_size = chunk_size or default_chunk_size(total)
+
+    if out is not None:
+        out = Path(out)
+        if out.suffix not in (".nc", ".zarr"):
+            raise SweepError("--out", str(out), "a path ending in .nc (netCDF) or .zarr (Zarr)")
+        if out.exists() and not partial_dir(out).exists():
+            try:
+                existing = load_sweep(out)
+                same = existing.attrs.get("sweep_hash") == digest
+            except Exception:  # not a sweep file
+                existing, same = None, False
+            if same:
+                if progress:
+                    progress(total, total)
+                return existing
+            if not overwrite:
+                raise SweepError("--out", str(out), "a new path, or --overwrite",
+                                 "the file exists and holds a different sweep")
+        out.parent.mkdir(parents=True, exist_ok=True)
+        manifest = {"format": FORMAT, "hash": digest, "n_points": total, "plan": plan.to_dict(),
+                    "design_toml": design_to_toml(design), "output": out.name}
+        store = _PartialStore(out, manifest, restart)
+    else:
+        store = _MemoryStore(total)
+
+    done = store.done_mask()
+    missing = np.flatnonzero(~done)
+    chunks = [missing[i:i + chunk_size] for i in range(0, len(missing), chunk_size)]
+    samples = plan.sample_values() if plan.kind == "sample" else None
+    n_done = int(done.sum())
+    if progress:
+        progress(n_done, total)
+
+    if chunks:
+        if client is not None:
+            _run_dask(design, plan, chunks, samples, store, client, n_done, total, progress)
+        else:
+            for idx in chunks:
+                changes = plan.points(idx, samples)
+                cb = (lambda k, base=n_done: progress(base + k, total)) if progress else None
+                vals = solve_chunk(design, changes, n_workers=n_workers, progress=cb)
+                store.write(idx, vals)
+                n_done += len(idx)
+                if progress:
+                    progress(n_done, total)
+
+    ds = assemble(design, plan, store.read_all(), digest)
+    if out is not None:
+        _write_final(ds, out)
+        store.remove()
+    return ds
+
+
+def _run_dask(design, plan, chunks, samples, store, client, n_done, total, progress):
+    """Map chunks onto a Dask cluster (a bounded number in flight); write each as it returns."""
+    from distributed import Client, as_completed
+
+    own = isinstance(client, str)
+    if own:
+        try:
+            client = Client(client)  # timeout: dask config distributed.comm.timeouts.connect
+        except Exception as exc:
+            raise SweepError("--scheduler", client, "the address of a running Dask scheduler (e.g. tcp://host:8786)",
+                             f"could not connect: {type(exc).__name__}: {exc}") from None
+    if not isinstance(client, Client):
+        raise SweepError("client", client, "a distributed.Client or a scheduler address string")
+    try:
+        base = client.scatter(design, broadcast=True)
+        nthreads = sum(client.nthreads().values()) or 1
+        window = max(2, 2 * nthreads)
+        pending = list(chunks)
+        index_of = {}
+
+        def submit():
+            idx = pending.pop(0)
+            fut = client.submit(solve_chunk, base, plan.points(idx, samples), 1, pure=False)
+            index_of[fut.key] = idx
+            return fut
+
+        ac = as_completed([submit() for _ in range(min(window, len(pending)))])
+        try:
+            for fut in ac:
+                vals = fut.result()
+                idx = index_of.pop(fut.key)
+                store.write(idx, vals)
+                n_done += len(idx)
+                if progress:
+                    progress(n_done, total)
+                if pending:
+                    ac.add(submit())
+        except BaseException:
+            for f in list(getattr(ac, "futures", ())):
+                f.cancel()
+            raise
+    finally:
+        if own:
+            client.close()
+
+
+__all__ = ["assemble", "default_chunk_size", "load_sweep", "partial_dir", "solve_chunk", "sweep"]

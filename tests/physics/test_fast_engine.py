@@ -1,0 +1,248 @@
+"""The compiled engine against the reference engine, exact solutions and its own Python definitions."""
+
+import math
+
+import numpy as np
+import pytest
+
+import magswim
+from magswim.analysis.contact_rule import choose_contact_damping
+from magswim.analysis.outputs import compute_outputs, frozen_outputs
+from magswim.analysis.steady import count_beats, run_periodic
+from magswim.api import initial_phase
+from magswim.engine import FastEngine, ReferenceEngine, _dp45, _periodic, get_engine
+from magswim.engine.base import state_scales
+from magswim.physics import model as m
+
+KEYS = ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "peak_torque_moving_Nm", "beats_per_minute")
+CC = 4.22  # N s/m, close to the prototype's rule value
+
+
+def _params(design, cc):
+    return m.pack_parameters(design, cc, initial_phase(design))
+
+
+def _rel(a, b):
+    return abs(a - b) / max(abs(b), 1e-300)
+
+
+def test_prototype_agrees_with_reference_including_contact_rule(prototype, prototype_result):
+    fast = magswim.simulate(prototype.with_changes({"solver.engine": "fast", "solver.average_cycles": 2}))
+    ref = prototype_result
+    assert fast.status == ref.status == "ok"
+    assert fast.solver["engine"] == "fast" and ref.solver["engine"] == "reference"
+    assert fast.solver["steady_path"] in ("march", "shooting")
+    assert _rel(fast.contact_damping_Ns_per_m, ref.contact_damping_Ns_per_m) < 1e-9
+    for k in KEYS:
+        assert _rel(fast.scalars[k], ref.scalars[k]) < 1e-6, k
+
+
+def test_same_step_sequence_as_scipy(prototype):
+    """Mirroring scipy's RK45 step for step: identical numbers of steps and evaluations."""
+    d = prototype
+    p = _params(d, CC)
+    rf = run_periodic(d, FastEngine(1e-8, shooting=False), p)
+    rr = run_periodic(d, ReferenceEngine(1e-8), p)
+    assert rf.periods == rr.periods and rf.cycle == rr.cycle
+    assert rf.stats.nsteps == rr.stats.nsteps
+    assert rf.stats.nfev == rr.stats.nfev
+    np.testing.assert_allclose(rf.y_end, rr.y_end, rtol=1e-10, atol=1e-16)
+    assert np.all(np.isfinite(rf.sample_zzd))
+    np.testing.assert_allclose(rf.sample_zzd, rr.sample_zzd, rtol=1e-9, atol=1e-12)
+
+
+def test_stiff_contact_design_agrees(prototype):
+    """C_c = 50 N s/m: the contact phase is stiff (rate C_c / m-bar ~ 2.6e5 1/s)."""
+    d = prototype.with_changes({"contact.damping": 50.0})
+    sf = magswim.simulate(d, engine="fast")
+    sr = magswim.simulate(d, engine="reference")
+    assert sf.status == sr.status == "ok"
+    for k in KEYS:
+        assert _rel(sf.scalars[k], sr.scalars[k]) < 1e-6, k
+
+
+def test_penetration_reported_by_both(prototype):
+    d = prototype.with_changes({"contact.damping": 0.05})
+    sf = magswim.simulate(d, engine="fast")
+    sr = magswim.simulate(d, engine="reference")
+    assert sf.status == sr.status == "penetrated"
+
+
+def test_mode_logic_table():
+    """Every (contact, h) mode: the events watched and the mode after each terminal event."""
+    expected = {
+        0: [m.EV_ENTER_TOP, m.EV_ENTER_ZD, m.EV_TORQUE, m.EV_ZMIN, m.EV_ZMAX],
+        1: [m.EV_EXIT_ZD, m.EV_EXIT_BOTTOM, m.EV_TORQUE],
+    }
+    for contact in (0, 1):
+        for h in (0, 1):
+            for stop in (False, True):
+                ev = m.active_events(contact, h, stop)
+                kinds = [k for k, _d, _t in ev]
+                assert kinds == expected[contact] + ([m.EV_PENETRATION] if stop else [])
+                for kind, direction, terminal in ev:
+                    assert terminal == (kind not in (m.EV_ZMIN, m.EV_ZMAX))
+                    if kind == m.EV_TORQUE:
+                        assert direction == (1 if h else -1)  # T_paper leaves the sign the mode assumes
+                    nc, nh = m.next_mode(kind, contact, h)
+                    if kind in (m.EV_ENTER_TOP, m.EV_ENTER_ZD):
+                        assert (nc, nh) == (1, h)
+                    elif kind in (m.EV_EXIT_ZD, m.EV_EXIT_BOTTOM):
+                        assert (nc, nh) == (0, h)
+                    elif kind == m.EV_TORQUE:
+                        assert (nc, nh) == (contact, 1 - h)
+                    else:
+                        assert (nc, nh) == (contact, h)
+
+
+def _linear_oscillator(prototype, c):
+    """Magnetic and fluid forces off, contact mode: m z'' = -k (z - z0) - c z' (exact solution known)."""
+    p = m.pack_parameters(prototype, c, 0.0)
+    p[m.P_MROT] = 0.0
+    p[m.P_CF] = 0.0
+    k, mb = p[m.P_KB], p[m.P_MBAR]
+    w0 = math.sqrt(k / mb)
+    g = c / (2 * mb)
+    wd = math.sqrt(w0**2 - g**2)
+    a = 1e-3
+    z = lambda t: a * math.exp(-g * t) * (math.cos(wd * t) + g / wd * math.sin(wd * t))
+    y0 = np.zeros(m.N_STATE)
+    y0[0] = p[m.P_Z0] + a
+    return p, y0, z
+
+
+def test_order_of_convergence_is_five(prototype):
+    p, y0, z = _linear_oscillator(prototype, 0.02)
+    T = 0.05
+    errs = []
+    for n in (20, 40, 80):
+        y = _dp45.fixed_steps(p, y0, 1, 0, 0.0, T, n)
+        errs.append(abs(y[0] - p[m.P_Z0] - z(T)))
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(orders - 5.0) < 0.5), orders
+
+
+def test_dense_output_is_accurate_inside_a_step(prototype):
+    """Dense output error at mid-step falls by ~2^5 when the step halves (4th-order-or-better interpolant)."""
+    p, y0, z = _linear_oscillator(prototype, 0.02)
+    errs = []
+    for hh in (4e-3, 2e-3, 1e-3):
+        y = _dp45.dense_eval(p, y0, 1, 0, 0.0, hh, 0.37)
+        errs.append(abs(y[0] - p[m.P_Z0] - z(0.37 * hh)))
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(orders > 4.5), orders
+
+
+def test_adaptive_error_follows_tolerance(prototype):
+    """Whole adaptive integration with events (z crosses the band, z' changes sign) on the exact problem."""
+    p, y0, z = _linear_oscillator(prototype, 0.0)  # undamped: the same law in both contact modes
+    p[m.P_BAND] = 2e-3  # the oscillation stays inside the band: no penetration stop
+    # a vanishing but nonzero rotor moment: the torque (and its sign events) exist, the force is ~1e-18 N
+    p[m.P_MROT] = prototype.magnets.dipole_moment * 1e-15
+    T = 0.2
+    errs = []
+    for rtol in (1e-6, 1e-8, 1e-10):
+        eng = FastEngine(rtol)
+        adv = eng.advance(p, y0, 0, 0, 0.0, T)
+        assert adv.status == "ok" and len(adv.events) > 0
+        errs.append(abs(adv.y[0] - p[m.P_Z0] - z(T)))
+    assert errs[2] < errs[1] < errs[0]
+    assert errs[2] < 1e-7 * 1e-3  # amplitude 1 mm
+    assert errs[0] / errs[2] > 100  # the error follows the tolerance
+
+
+def test_events_match_a_much_finer_reference(prototype):
+    """Coarse fast integration (rtol 1e-5) finds every contact switch a reference at rtol 1e-11 finds."""
+    d = prototype
+    p = _params(d, CC)
+    tau = d.derived.tau_m
+    y0 = np.zeros(m.N_STATE)
+    y0[0] = p[m.P_Z0]
+    c, h = m.initial_mode(0.0, y0, p)
+    coarse = FastEngine(1e-5).advance(p, y0, c, h, 0.0, 2 * tau)
+    fine = ReferenceEngine(1e-11).advance(p, y0, c, h, 0.0, 2 * tau)
+    sw = (m.EV_ENTER_TOP, m.EV_ENTER_ZD, m.EV_EXIT_ZD, m.EV_EXIT_BOTTOM, m.EV_TORQUE)
+    ec = [e for e in coarse.events if e[1] in sw]
+    ef = [e for e in fine.events if e[1] in sw]
+    assert len(ef) >= 6
+    assert [e[1] for e in ec] == [e[1] for e in ef]
+    for a, b in zip(ec, ef):
+        # z' = 0 at the end of the resting phase is a slow crossing: its time is ill-conditioned
+        assert abs(a[0] - b[0]) < (2e-4 if a[1] == m.EV_EXIT_ZD else 1e-5) * tau
+        assert abs(a[2] - b[2]) < 5e-5 * p[m.P_Z0]  # rtol 1e-5 on z
+
+
+def test_compiled_contact_rule_equals_python_rule(prototype):
+    d = prototype
+    ph = initial_phase(d)
+    py_fast = choose_contact_damping(d, FastEngine(d.solver.rtol), ph)
+    py_ref = choose_contact_damping(d, ReferenceEngine(d.solver.rtol), ph)
+    p = m.pack_parameters(d, 0.0, ph)
+    atol = d.solver.rtol * state_scales(p)
+    from magswim.engine.fast import design_rows
+
+    _p, q = design_rows(d, ph)
+    res = np.zeros(4)
+    ev = np.empty((16384, 4))
+    s = d.solver
+    rc = _periodic.contact_rule(p, s.rtol, atol, d.derived.tau_m, s.max_periods, s.steady_tolerance, s.max_cycle,
+                                q[_periodic.Q_C0], q[_periodic.Q_PREC], ev, res)
+    assert rc == 0
+    assert res[0] == pytest.approx(py_fast.damping, rel=1e-12)
+    assert int(res[2]) == py_fast.solves == py_ref.solves
+    assert py_fast.damping == pytest.approx(py_ref.damping, rel=1e-9)
+
+
+def test_shooting_finds_the_cycle_of_a_slow_transient(prototype):
+    """Weakly damped (no wall contact at 9 Hz, low drag): the march needs tens of periods."""
+    d = prototype.with_changes({"drive.frequency": 9.0, "fluid.drag_coefficient": 0.02, "contact.damping": 1.0,
+                                "solver.max_periods": 4000})
+    p = _params(d, 1.0)
+    shoot = run_periodic(d, FastEngine(1e-8, shooting=True), p)
+    march = run_periodic(d, FastEngine(1e-8, shooting=False), p)
+    assert shoot.status == march.status == "ok"
+    assert shoot.stats.extra["steady_path"] == "shooting"
+    assert shoot.periods < march.periods / 2
+    truth_d = d.with_changes({"solver.steady_tolerance": 1e-10})
+    truth = run_periodic(truth_d, FastEngine(1e-8, shooting=False), p)
+    s_sh, _ = compute_outputs(d, shoot, 1.0)
+    s_tr, _ = compute_outputs(truth_d, truth, 1.0)
+    s_ma, _ = compute_outputs(d, march, 1.0)
+    for k in ("thrust_per_flap_N", "energy_per_revolution_per_flap_J"):
+        err_shoot = _rel(s_sh[k], s_tr[k])
+        assert err_shoot < 1e-5, k
+        assert err_shoot <= 2 * _rel(s_ma[k], s_tr[k]) + 1e-7, k
+
+
+def test_strongly_damped_design_marches(prototype):
+    """Wall contact resets the flap each period: the march converges in a few periods, no shooting."""
+    r = magswim.simulate(prototype.with_changes({"contact.damping": CC}), engine="fast")
+    assert r.solver["steady_path"] == "march"
+    assert r.periods_to_steady_state <= 5
+
+
+def test_compiled_helpers_equal_python_definitions(prototype):
+    for orient in ("repulsive", "attractive", [1, -1, 1, -1]):
+        d = prototype.with_changes({"magnets.orientation": orient})
+        p = _params(d, CC)
+        np.testing.assert_allclose(_periodic.state_scales(p), state_scales(p), rtol=1e-15)
+        _phi, _tp, _tc, e, peak, ppeak = frozen_outputs(p)
+        e2, peak2, ppeak2 = _periodic.frozen(p, 20000)
+        assert e2 == pytest.approx(e, rel=1e-11)
+        assert peak2 == pytest.approx(peak, rel=1e-12)
+        assert ppeak2 == pytest.approx(ppeak, rel=1e-12)
+    d = prototype
+    p = _params(d, CC)
+    run = run_periodic(d, FastEngine(1e-8), p)
+    ev = np.array([list(e) for e in sorted(run.events)], dtype=float)
+    b_py = count_beats(run.events, p[m.P_Z0], d.derived.beat_threshold, run.window_start, run.window_end)
+    b_nb = _periodic.count_beats(ev, len(ev), p[m.P_Z0], d.derived.beat_threshold, run.window_start, run.window_end)
+    assert b_py == b_nb >= 1
+
+
+def test_engine_registry_and_errors():
+    assert isinstance(get_engine("fast", 1e-8), FastEngine)
+    with pytest.raises(magswim.DesignError, match="solver.engine"):
+        get_engine("rk4", 1e-8)
+    with pytest.raises(magswim.DesignError, match="solver.engine"):
+        magswim.Design().with_changes({"solver.engine": "turbo"})

@@ -1,0 +1,131 @@
+"""Whole-model physics: energy balance, convergence, periodicity, beats, thrust."""
+
+import math
+
+import numpy as np
+import pytest
+
+import magswim
+from magswim.physics import model
+
+
+def _sim(design, **changes):
+    changes.setdefault("solver.engine", "reference")
+    return magswim.simulate(design.with_changes(changes))
+
+
+def test_energy_balance_over_a_steady_period(prototype_result):
+    """Mean magnetic power into the flap = fluid + contact dissipation; with the complete
+    torque the motor's net work per period equals it too; the paper's torque does not."""
+    s = prototype_result.scalars
+    w_mag = s["magnetic_work_per_revolution_J"]
+    diss = s["flap_dissipation_per_revolution_J"]
+    motor = s["motor_work_per_revolution_per_flap_J"]
+    assert w_mag > 0 and diss > 0
+    assert diss == pytest.approx(w_mag, rel=1e-6)
+    assert motor == pytest.approx(w_mag, rel=1e-6)
+    assert abs(s["motor_work_per_revolution_paper_torque_per_flap_J"] - motor) > 0.05 * motor
+
+
+def test_energy_balance_from_samples_independently(prototype_result):
+    """The same balance from the sampled time series (trapezoid rule), not from the integrals."""
+    ts = prototype_result.timeseries
+    t = ts["time"].values
+    zd = ts["zdot"].values
+    work = np.trapz(ts["F_m"].values * zd, t)
+    diss = np.trapz(-(ts["F_f"].values + ts["F_c"].values) * zd, t)
+    f = prototype_result.design.drive.frequency
+    per_rev = 1 / f / (t[-1] - t[0])
+    assert work * per_rev == pytest.approx(prototype_result.magnetic_work_per_revolution_J, rel=5e-3)
+    assert diss == pytest.approx(work, rel=1e-2)
+
+
+def test_absorbed_energy_bounds(prototype_result):
+    s = prototype_result.scalars
+    # the spindle absorbs at least the net work of eq. (10) and at most the positive part over a period
+    assert s["energy_per_revolution_per_flap_J"] >= s["motor_work_per_revolution_paper_torque_per_flap_J"] * (1 - 1e-9)
+    assert s["energy_per_revolution_robot_J"] == pytest.approx(4 * s["energy_per_revolution_per_flap_J"], rel=1e-12)
+
+
+def test_outputs_converge_as_rtol_tightens(prototype):
+    d = prototype.with_changes({"contact.damping": "4.3 N*s/m"})
+    keys = ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "peak_torque_moving_Nm", "amplitude_m")
+    res = {rtol: _sim(d, **{"solver.rtol": rtol}).scalars for rtol in (1e-5, 1e-7, 1e-9, 1e-11)}
+    for k in keys:
+        errs = [abs(res[r][k] - res[1e-11][k]) / abs(res[1e-11][k]) for r in (1e-5, 1e-7, 1e-9)]
+        assert errs[2] < 1e-6, (k, errs)
+        assert errs[2] <= errs[0], (k, errs)
+        assert errs[0] < 1e-2, (k, errs)
+
+
+@pytest.mark.parametrize("n_magnets", [2, 3])
+def test_response_is_periodic_in_one_over_nm_f(prototype, n_magnets):
+    r = _sim(prototype, **{"rotor.n_magnets": n_magnets, "drive.frequency": 3.0, "solver.average_cycles": 2,
+                           "magnets.orientation": "repulsive"})
+    assert r.ok
+    assert r.cycle_periods == 1
+    n = r.design.solver.samples_per_period
+    z = r.timeseries["z"].values
+    tau = 1 / (n_magnets * 3.0)
+    assert r.timeseries["time"].values[n] - r.timeseries["time"].values[0] == pytest.approx(tau, rel=1e-12)
+    np.testing.assert_allclose(z[:n], z[n:2 * n], rtol=0, atol=1e-6 * (z.max() - z.min()))
+
+
+@pytest.mark.parametrize("n_magnets, f", [(4, 2.0), (4, 3.0), (2, 2.5), (3, 2.0)])
+def test_beats_per_minute_is_60_nm_f_at_low_frequency(prototype, n_magnets, f):
+    r = _sim(prototype, **{"rotor.n_magnets": n_magnets, "drive.frequency": f})
+    assert r.beats_per_minute == pytest.approx(60 * n_magnets * f, rel=1e-12)
+
+
+def test_beats_stop_at_high_frequency(prototype):
+    """Paper Sec. V-A: the model predicts the end of wall contacts between 7 and 8 Hz."""
+    low = _sim(prototype, **{"drive.frequency": 7.0})
+    high = _sim(prototype, **{"drive.frequency": 8.0})
+    assert low.beats_per_minute == pytest.approx(60 * 4 * 7.0)
+    assert high.beats_per_minute < 0.5 * 60 * 4 * 8.0
+
+
+def test_no_penetration_beyond_tolerance_with_the_rule(prototype_result):
+    tol = prototype_result.design.derived.penetration_tolerance
+    assert prototype_result.max_penetration_m <= tol
+    # and the rule is tight: 10% less damping penetrates further than the tolerance
+    cc = prototype_result.contact_damping_Ns_per_m
+    lower = _sim(prototype_result.design, **{"contact.damping": 0.9 * cc})
+    assert lower.status == "penetrated" or lower.max_penetration_m > tol
+
+
+def test_lighthill_sign_option(prototype):
+    """Printed eq. (9) minus Lighthill's form = m_v <v_n^2 cos(theta)> > 0; for small slopes
+    Lighthill's reduces to 1/2 m_v <zeta_T'^2>."""
+    d = prototype.with_changes({"contact.damping": "4.3 N*s/m"})
+    printed = _sim(d)
+    light = _sim(d, **{"thrust.sign": "lighthill"})
+    ts = printed.timeseries
+    v, s = ts["tip_velocity"].values, ts["tip_slope"].values
+    c = 1 / np.sqrt(1 + s * s)
+    t = ts["time"].values
+    mv = d.derived.virtual_mass
+    diff = mv * np.trapz((v * c) ** 2 * c, t) / (t[-1] - t[0])
+    assert printed.thrust_per_flap_N - light.thrust_per_flap_N == pytest.approx(diff, rel=5e-3)
+    half = 0.5 * mv * np.trapz(v * v, t) / (t[-1] - t[0])
+    assert 0 < light.thrust_per_flap_N < half
+
+
+def test_thrust_grows_with_frequency_below_the_transition(prototype):
+    thrusts = [_sim(prototype, **{"drive.frequency": f}).thrust_total_N for f in (2.0, 3.5, 5.0)]
+    assert thrusts[0] < thrusts[1] < thrusts[2]
+
+
+def test_frozen_torque_below_stall_and_larger_than_moving(prototype_result):
+    """Sec. III-C3: freezing the flap gives a conservative (larger) torque estimate."""
+    s = prototype_result.scalars
+    assert s["peak_torque_frozen_Nm"] > s["peak_torque_moving_Nm"]
+    assert s["peak_torque_frozen_Nm"] < prototype_result.design.drive.stall_torque
+
+
+def test_attractive_orientation_reverses_the_force(prototype):
+    p_rep = model.pack_parameters(prototype, 1.0, 0.0)
+    p_att = model.pack_parameters(prototype.with_changes({"magnets.orientation": "attractive"}), 1.0, 0.0)
+    z = p_rep[model.P_Z0]
+    for t in (0.0, 0.01, 0.02):
+        assert model.magnetic(z, t, p_att)[0] == pytest.approx(-model.magnetic(z, t, p_rep)[0], rel=1e-12)

@@ -1,0 +1,81 @@
+"""Random valid designs: the fast engine agrees with the reference engine.
+
+Reference solves are slow (~0.1-0.5 s), so the reference comparison uses a fixed C_c
+(drawn per design) on 60 designs; the paper's C_c rule is compared on 8 designs;
+the fast engine alone (its compiled batch against its Python-driven path, energy
+balance) runs on 200 designs.
+"""
+
+import numpy as np
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import magswim
+from magswim.analysis.outputs import SCALARS, compute_outputs
+from magswim.analysis.steady import run_periodic
+from magswim.api import initial_phase
+from magswim.batch import simulate_many
+from magswim.engine import FastEngine, ReferenceEngine
+from magswim.physics import model as m
+
+from ..strategies import valid_designs
+
+KEYS = ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "peak_torque_moving_Nm", "beats_per_minute")
+SLOW = [HealthCheck.too_slow, HealthCheck.data_too_large]
+
+
+def _rel(a, b):
+    return abs(a - b) / max(abs(b), 1e-30)
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=SLOW)
+@given(valid_designs(), st.floats(min_value=0.5, max_value=30.0))
+def test_fast_agrees_with_reference_fixed_cc(design, cc):
+    d = design.with_changes({"contact.damping": cc})
+    p = m.pack_parameters(d, cc, initial_phase(d))
+    rf = run_periodic(d, FastEngine(d.solver.rtol, shooting=False), p)
+    rr = run_periodic(d, ReferenceEngine(d.solver.rtol), p)
+    assert rf.status == rr.status
+    if rf.status in ("penetrated", "stopped", "failed"):
+        return
+    assert rf.periods == rr.periods and rf.cycle == rr.cycle
+    a, _ = compute_outputs(d, rf, cc)
+    b, _ = compute_outputs(d, rr, cc)
+    for k in KEYS:
+        assert _rel(a[k], b[k]) < 1e-6 or abs(a[k] - b[k]) < 1e-12 * max(1.0, abs(b[k])), k
+
+
+@settings(max_examples=8, deadline=None, suppress_health_check=SLOW)
+@given(valid_designs())
+def test_contact_rule_agrees_with_reference(design):
+    try:
+        rr = magswim.simulate(design, engine="reference")
+    except RuntimeError:
+        return  # no C_c prevents penetration: nothing to compare
+    rf = magswim.simulate(design, engine="fast")
+    assert rf.status == rr.status
+    assert _rel(rf.contact_damping_Ns_per_m, rr.contact_damping_Ns_per_m) < 1e-9
+    if rr.ok:
+        for k in KEYS:
+            assert _rel(rf.scalars[k], rr.scalars[k]) < 1e-6 or abs(rf.scalars[k] - rr.scalars[k]) < 1e-15, k
+
+
+@settings(max_examples=200, deadline=None, suppress_health_check=SLOW)
+@given(valid_designs())
+def test_compiled_batch_equals_python_driven_fast_path(design):
+    d = design.with_changes({"solver.engine": "fast"})
+    ds = simulate_many([d], n_workers=1)
+    try:
+        r = magswim.simulate(d)
+    except RuntimeError:
+        assert ds.status.values[0] == "failed"
+        return
+    assert ds.status.values[0] == r.status
+    for k in SCALARS:
+        a = float(ds[k].values[0])
+        b = float(r.scalars[k]) if k in r.scalars else np.nan
+        assert (np.isnan(a) and np.isnan(b)) or abs(a - b) <= 1e-12 * max(abs(b), 1e-300) + 1e-300, k
+    if r.ok:
+        # energy balance over the steady window: magnetic work = fluid + contact dissipation
+        w = r.magnetic_work_per_revolution_J
+        assert abs(w - r.flap_dissipation_per_revolution_J) <= 1e-5 * max(abs(w), 1e-12)
