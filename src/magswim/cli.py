@@ -24,7 +24,9 @@ PLUGINS = ("magswim.cli_studies", "magswim.cli_calibrate", "magswim.cli_operator
 
 
 def fail(exc: Exception) -> None:
-    err_console.print(f"[bold red]error:[/] {exc}")
+    from rich.markup import escape
+
+    err_console.print(f"[bold red]error:[/] {escape(str(exc))}")
     raise typer.Exit(code=2)
 
 

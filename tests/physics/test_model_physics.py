@@ -3,6 +3,7 @@
 import math
 
 import numpy as np
+from scipy.integrate import trapezoid
 import pytest
 
 import magswim
@@ -32,12 +33,15 @@ def test_energy_balance_from_samples_independently(prototype_result):
     ts = prototype_result.timeseries
     t = ts["time"].values
     zd = ts["zdot"].values
-    work = np.trapz(ts["F_m"].values * zd, t)
-    diss = np.trapz(-(ts["F_f"].values + ts["F_c"].values) * zd, t)
+    work = trapezoid(ts["F_m"].values * zd, t)
+    fluid = trapezoid(-ts["F_f"].values * zd, t)
     f = prototype_result.design.drive.frequency
     per_rev = 1 / f / (t[-1] - t[0])
-    assert work * per_rev == pytest.approx(prototype_result.magnetic_work_per_revolution_J, rel=5e-3)
-    assert diss == pytest.approx(work, rel=1e-2)
+    s = prototype_result.scalars
+    assert work * per_rev == pytest.approx(s["magnetic_work_per_revolution_J"], rel=5e-3)
+    # the fluid part is smooth enough for the samples (the contact impact lasts ~ m/C_c, shorter than a sample)
+    expected_fluid = s["flap_dissipation_per_revolution_J"] - s["contact_dissipation_per_revolution_J"]
+    assert fluid * per_rev == pytest.approx(expected_fluid, rel=5e-3)
 
 
 def test_absorbed_energy_bounds(prototype_result):
@@ -105,10 +109,11 @@ def test_lighthill_sign_option(prototype):
     c = 1 / np.sqrt(1 + s * s)
     t = ts["time"].values
     mv = d.derived.virtual_mass
-    diff = mv * np.trapz((v * c) ** 2 * c, t) / (t[-1] - t[0])
+    diff = mv * trapezoid((v * c) ** 2 * c, t) / (t[-1] - t[0])
     assert printed.thrust_per_flap_N - light.thrust_per_flap_N == pytest.approx(diff, rel=5e-3)
-    half = 0.5 * mv * np.trapz(v * v, t) / (t[-1] - t[0])
-    assert 0 < light.thrust_per_flap_N < half
+    half = 0.5 * mv * trapezoid(v * v, t) / (t[-1] - t[0])
+    # c - c^3/2 >= 1/2 on [0.6, 1] and <= sqrt(2/3)(1 - 1/3) = 0.544: within 9% of 1/2 m_v <v^2>
+    assert half * (1 - 5e-3) <= light.thrust_per_flap_N <= 1.09 * half
 
 
 def test_thrust_grows_with_frequency_below_the_transition(prototype):
