@@ -96,6 +96,21 @@ def main(argv=None):
     print(f"  simulate() end to end: reference {t_sim_ref * 1e3:.1f} ms, fast {t_sim_fast * 1e3:.2f} ms, ratio {t_sim_ref / t_sim_fast:.1f}x")
     print(f"  time per step: fast {t_fast / r.stats.nsteps * 1e6:.2f} us, reference {t_ref / r.stats.nsteps * 1e6:.1f} us")
 
+    # ---- opt-in exponential contact steps (FastEngine(stiff=True))
+    print("\nstiff contact phase, FastEngine(stiff=True) (opt-in; another step sequence):")
+    for cc_s in (cc, 50.0):
+        ds_ = d.with_changes({"contact.damping": cc_s})
+        ps = m.pack_parameters(ds_, cc_s, p[m.P_PHI0])
+        es = FastEngine(ds_.solver.rtol, stiff=True)
+        run_periodic(ds_, es, ps)
+        t_s = best(lambda: run_periodic(ds_, es, ps), args.repeat * 4)
+        t_d = best(lambda: run_periodic(ds_, fast, ps), args.repeat * 4)
+        t_r = best(lambda: run_periodic(ds_, ref, ps), 1)
+        n_s = run_periodic(ds_, es, ps).stats.nsteps
+        n_d = run_periodic(ds_, fast, ps).stats.nsteps
+        print(f"  C_c = {cc_s:6.3g} N s/m: reference {t_r * 1e3:8.2f} ms, fast {t_d * 1e3:7.3f} ms ({n_d} steps), "
+              f"fast+stiff {t_s * 1e3:7.3f} ms ({n_s} steps); ratio reference/stiff {t_r / t_s:6.1f}x")
+
     # ---- C_c by the paper's rule
     da = proto.with_changes({"solver.engine": "fast"})
     Pa, Qa = design_rows(da)

@@ -47,14 +47,23 @@ def test_tip_continues_with_the_slope_at_lambda(prototype):
 
 def test_static_load_gives_force_over_stiffness(prototype):
     """With the rotor held still in front of the flap, the flap settles where z - z0 = F_m(z)/k_b."""
+    from scipy.integrate import solve_ivp
+
     design = prototype.with_changes({"fluid.drag_coefficient": 20.0})
     p = model.pack_parameters(design, 0.0, 0.05)
     p[model.P_OMEGA] = 0.0  # rotor frozen at phi = 0.05 rad: a magnet (nearly) faces the flap
-    y = np.zeros(model.N_STATE)
-    y[0] = p[model.P_Z0]
-    adv = ReferenceEngine(1e-10).advance(p, y, 0, 0, 0.0, 4.0)
-    z = adv.y[0]
-    assert abs(adv.y[1]) < 1e-7
+    out = np.empty(model.N_STATE)
+
+    def f(t, y):
+        model.rhs(t, y, p, 0, 0, out)
+        return out.copy()
+
+    y0 = np.zeros(model.N_STATE)
+    y0[0] = p[model.P_Z0]
+    sol = solve_ivp(f, (0.0, 15.0), y0, method="RK45", rtol=1e-10, atol=1e-14)
+    z, zd = sol.y[0, -1], sol.y[1, -1]
+    # quadratic damping leaves a small oscillation (amplitude |z'|/omega_n ~ 1e-7 m) about the equilibrium
+    assert abs(zd) < 1e-4
     fm = model.magnetic(z, 0.0, p)[0]
-    assert z - p[model.P_Z0] == pytest.approx(fm / p[model.P_KB], rel=1e-7)
+    assert z - p[model.P_Z0] == pytest.approx(fm / p[model.P_KB], rel=1e-4)
     assert z - p[model.P_Z0] > 1e-3  # a real deflection, several mm

@@ -246,3 +246,47 @@ def test_engine_registry_and_errors():
         get_engine("rk4", 1e-8)
     with pytest.raises(magswim.DesignError, match="solver.engine"):
         magswim.Design().with_changes({"solver.engine": "turbo"})
+
+
+def test_exponential_contact_scheme_is_fourth_order(prototype):
+    """The contact-phase ETDRK4 step (exact in the damper term) on the damped oscillator."""
+    p, y0, z = _linear_oscillator(prototype, 0.02)
+    T = 0.05
+    errs = []
+    for n in (20, 40, 80):
+        y = _dp45.etd_fixed_steps(p, y0, 1, 0, 0.0, T, n)
+        errs.append(abs(y[0] - p[m.P_Z0] - z(T)))
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all(np.abs(orders - 4.0) < 0.4), orders
+
+
+def test_exponential_scheme_is_exact_for_the_pure_damper(prototype):
+    """k_b = 0, no forces: m z'' = -C_c z' has z = z0 + v0 (1 - exp(-c t))/c; one huge step is exact."""
+    p = m.pack_parameters(prototype, 4.0, 0.0)
+    p[m.P_MROT] = 0.0
+    p[m.P_CF] = 0.0
+    p[m.P_KB] = 0.0
+    c = p[m.P_CC] / p[m.P_MBAR]
+    y0 = np.zeros(m.N_STATE)
+    y0[0] = p[m.P_Z0]
+    y0[1] = -0.3
+    T = 0.01  # c T ~ 200
+    y = _dp45.etd_fixed_steps(p, y0, 1, 0, 0.0, T, 1)
+    assert y[0] - p[m.P_Z0] == pytest.approx(-0.3 * (1 - math.exp(-c * T)) / c, rel=1e-12)
+    assert y[1] == pytest.approx(-0.3 * math.exp(-c * T), rel=1e-9, abs=1e-300)
+
+
+@pytest.mark.parametrize("cc", [4.22, 15.0, 50.0])
+def test_stiff_option_agrees_with_reference(prototype, cc):
+    """Opt-in exponential contact steps: another step sequence, same key answers (1e-6)."""
+    d = prototype.with_changes({"contact.damping": cc})
+    p = _params(d, cc)
+    rs = run_periodic(d, FastEngine(1e-8, shooting=False, stiff=True), p)
+    rr = run_periodic(d, ReferenceEngine(1e-8), p)
+    assert rs.status == rr.status == "ok"
+    a, _ = compute_outputs(d, rs, cc)
+    b, _ = compute_outputs(d, rr, cc)
+    for k in KEYS:
+        assert _rel(a[k], b[k]) < 1e-6, k
+    if cc >= 15.0:
+        assert rs.stats.nsteps < rr.stats.nsteps / 3

@@ -100,3 +100,33 @@ def test_frozen_torque_scales_with_moment_squared(prototype, s):
     scaled = frozen_outputs(_p(prototype.with_changes({"magnets.dipole_moment": s * m})))
     assert scaled[4] == pytest.approx(s * s * base[4], rel=1e-12)
     assert scaled[3] == pytest.approx(s * s * base[3], rel=1e-12)
+
+
+@pytest.mark.parametrize("n_magnets, signs", [(4, (1, 1, 1, 1)), (3, (1, -1, 1)), (5, (1, 1, -1, 1, -1))])
+def test_rotor_interaction_equals_the_general_dipole_sums(n_magnets, signs):
+    """The specialised rotor kernel is the general dipole formulas summed over the rotor magnets."""
+    r_m, m_r, m_f = 5.0e-3, 9e-3, 8e-3
+    sg = np.array(signs, float)
+    for z, phi in [(8.2e-3, 0.0), (9.7e-3, 0.4), (1.3e-2, -1.1), (7.5e-3, 2.9)]:
+        fz, tp, tc, u = mg.rotor_interaction(z, phi, n_magnets, r_m, m_r, m_f, 1.0, sg)
+        P = np.array([0.0, 0.0, z])
+        m0 = np.array([0.0, 0.0, -m_f])
+        F_tot = np.zeros(3)
+        T_p = 0.0
+        T_c = 0.0
+        U = 0.0
+        for k in range(n_magnets):
+            a = phi + 2 * math.pi * k / n_magnets
+            Pk = np.array([0.0, -r_m * math.sin(a), r_m * math.cos(a)])
+            mk = sg[k] * m_r * Pk / r_m
+            F = mg.force_between_dipoles(P - Pk, mk, m0)[0]
+            F_tot += F
+            tk = -np.cross(Pk, F)[0]
+            B0 = mg.field_of_dipole(Pk - P, m0)[0]
+            T_p += tk
+            T_c += tk + np.cross(mk, B0)[0]
+            U += mg.energy_between_dipoles(P - Pk, mk, m0)[0]
+        assert fz == pytest.approx(F_tot[2], rel=1e-12, abs=1e-18)
+        assert tp == pytest.approx(T_p, rel=1e-11, abs=1e-20)
+        assert tc == pytest.approx(T_c, rel=1e-11, abs=1e-20)
+        assert u == pytest.approx(U, rel=1e-12, abs=1e-20)

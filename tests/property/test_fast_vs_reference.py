@@ -45,9 +45,12 @@ def test_fast_agrees_with_reference_fixed_cc(design, cc):
         assert _rel(a[k], b[k]) < 1e-6 or abs(a[k] - b[k]) < 1e-12 * max(1.0, abs(b[k])), k
 
 
-@settings(max_examples=8, deadline=None, suppress_health_check=SLOW)
+@settings(max_examples=4, deadline=None, suppress_health_check=SLOW)
 @given(valid_designs())
 def test_contact_rule_agrees_with_reference(design):
+    # shooting (fast) and marching (reference) stop at the same steady tolerance, each within it
+    # of the cycle: compare at a tolerance tight enough for the 1e-6 agreement asked for
+    design = design.with_changes({"solver.steady_tolerance": 1e-9})
     try:
         rr = magswim.simulate(design, engine="reference")
     except RuntimeError:

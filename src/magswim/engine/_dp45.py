@@ -217,6 +217,89 @@ def rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol):
         s2 += q * q
     return math.sqrt(s2 / n)
 
+# ------------------------------------------------------------------ contact phase: exponential RK
+@njit(cache=True, nogil=True)
+def _phis(x, out):
+    """phi_0..phi_5 of x (phi_0 = e^x, phi_{k+1}(x) = (phi_k(x) - 1/k!)/x), by series for |x| < 1."""
+    if abs(x) < 1.0:
+        fact = 1.0
+        for k in range(6):
+            if k > 0:
+                fact *= k
+            term = 1.0 / fact
+            s = term
+            for j in range(1, 20):
+                term *= x / (j + k)
+                s += term
+            out[k] = s
+    else:
+        out[0] = math.exp(x)
+        fact = 1.0
+        for k in range(5):
+            if k > 0:
+                fact *= k
+            out[k + 1] = (out[k] - 1.0 / fact) / x
+
+
+@njit(cache=True, nogil=True)
+def _nonlin(t, y, p, contact, h, c, out):
+    """N = f - L y with L the linear part of the contact phase: z' = v exactly, v' = -c v + N_1."""
+    m.rhs(t, y, p, contact, h, out)
+    out[0] -= y[1]
+    out[1] += c * y[1]
+
+
+@njit(cache=True, nogil=True)
+def _phi_vec(s, ph, k, Nv, w, out):
+    """out += w * s * Phi_k(sL) N, with ph = phi_0..5(-c s); L = [[0, 1], [0, -c]] on (z, v), 0 elsewhere."""
+    fk = 1.0
+    for j in range(2, k + 1):
+        fk *= j
+    out[0] += w * s * (Nv[0] / fk + s * ph[k + 1] * Nv[1])
+    out[1] += w * s * ph[k] * Nv[1]
+    for i in range(2, Nv.shape[0]):
+        out[i] += w * s * Nv[i] / fk
+
+
+@njit(cache=True, nogil=True)
+def _exp_vec(s, ph, y, out):
+    """out = E(s) y = exp(sL) y."""
+    out[0] = y[0] + s * ph[1] * y[1]
+    out[1] = ph[0] * y[1]
+    for i in range(2, y.shape[0]):
+        out[i] = y[i]
+
+
+@njit(cache=True, nogil=True)
+def etd4_step(t, y, Nu, hh, p, contact, h, c, ph1, ph2, out, Na, Nb, Nc, a, b, cc, tmp):
+    """One Cox-Matthews ETDRK4 step for the contact phase (exact in the linear damper and z' = v;
+    classical RK4 weights for the running integrals). Nu = N(t, y) given; ph1, ph2 = phi_0..5 at
+    -c hh and -c hh/2; 3 evaluations."""
+    s2 = hh / 2
+    _exp_vec(s2, ph2, y, a)
+    _phi_vec(s2, ph2, 1, Nu, 1.0, a)
+    _nonlin(t + s2, a, p, contact, h, c, Na)
+    _exp_vec(s2, ph2, y, b)
+    _phi_vec(s2, ph2, 1, Na, 1.0, b)
+    _nonlin(t + s2, b, p, contact, h, c, Nb)
+    for i in range(y.shape[0]):
+        tmp[i] = 2 * Nb[i] - Nu[i]
+    _exp_vec(s2, ph2, a, cc)
+    _phi_vec(s2, ph2, 1, tmp, 1.0, cc)
+    _nonlin(t + hh, cc, p, contact, h, c, Nc)
+    _exp_vec(hh, ph1, y, out)
+    # F1 = Phi1 - 3 Phi2 + 4 Phi3 ; F2 = Phi2 - 2 Phi3 (on N_a + N_b, times 2) ; F3 = -Phi2 + 4 Phi3
+    _phi_vec(hh, ph1, 1, Nu, 1.0, out)
+    _phi_vec(hh, ph1, 2, Nu, -3.0, out)
+    _phi_vec(hh, ph1, 3, Nu, 4.0, out)
+    for i in range(y.shape[0]):
+        tmp[i] = Na[i] + Nb[i]
+    _phi_vec(hh, ph1, 2, tmp, 2.0, out)
+    _phi_vec(hh, ph1, 3, tmp, -4.0, out)
+    _phi_vec(hh, ph1, 2, Nc, -1.0, out)
+    _phi_vec(hh, ph1, 3, Nc, 4.0, out)
+
+
 
 @njit(cache=True, nogil=True)
 def fixed_steps(p, y0, contact, h, t0, t1, nsteps):
@@ -264,12 +347,71 @@ def dense_eval(p, y0, contact, h, t0, hh, x):
 
 
 @njit(cache=True, nogil=True)
-def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out, extrema):
+def _etd_pair(t, y, f, hh, p, contact, h, c, y_new, f_new, ym, E, PH, rtol, atol):
+    """Contact-phase step: ETDRK4 over hh and over two hh/2, Richardson error estimate and local
+    extrapolation (y_new = y_2 + (y_2 - y_1)/15); ym = the state at mid-step (for dense output).
+    f = rhs(t, y) given; f_new = rhs(t + hh, y_new) returned. Returns scipy's error norm."""
+    n = y.shape[0]
+    Nu = E[0]
+    yf = E[1]
+    Nm = E[8]
+    for i in range(n):
+        Nu[i] = f[i]
+    Nu[0] -= y[1]
+    Nu[1] += c * y[1]
+    _phis(-c * hh, PH[0])
+    _phis(-c * hh / 2, PH[1])
+    _phis(-c * hh / 4, PH[2])
+    etd4_step(t, y, Nu, hh, p, contact, h, c, PH[0], PH[1], yf, E[2], E[3], E[4], E[5], E[6], E[7], Nm)
+    etd4_step(t, y, Nu, hh / 2, p, contact, h, c, PH[1], PH[2], ym, E[2], E[3], E[4], E[5], E[6], E[7], Nm)
+    _nonlin(t + hh / 2, ym, p, contact, h, c, Nm)
+    etd4_step(t + hh / 2, ym, Nm, hh / 2, p, contact, h, c, PH[1], PH[2], y_new, E[2], E[3], E[4], E[5], E[6], E[7], E[0])
+    s2 = 0.0
+    for i in range(n):
+        e = (y_new[i] - yf[i]) / 15.0
+        y_new[i] += e
+        sc = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+        q = e / sc
+        s2 += q * q
+    m.rhs(t + hh, y_new, p, contact, h, f_new)
+    return math.sqrt(s2 / n)
+
+
+@njit(cache=True, nogil=True)
+def _make_q(use_etd, K, Q, y_old, y_new, ym, f_old, f_new, hh):
+    """Dense-output coefficients: scipy's K P for Dormand-Prince steps; for exponential steps the
+    quartic through y_old, ym (mid-step), y_new with the slopes f_old, f_new at the ends."""
+    n = y_old.shape[0]
+    if not use_etd:
+        for i in range(n):
+            for c in range(4):
+                acc = 0.0
+                for j in range(7):
+                    acc += K[j, i] * _P[j, c]
+                Q[i, c] = acc
+        return
+    for i in range(n):
+        f0 = f_old[i]
+        a = (y_new[i] - y_old[i]) / hh - f0
+        b = (ym[i] - y_old[i]) / hh - f0 / 2
+        cc = f_new[i] - f0
+        q3 = 2 * cc - 8 * a + 16 * b
+        q2 = cc - 2 * a - 2 * q3
+        Q[i, 0] = f0
+        Q[i, 1] = a - q2 - q3
+        Q[i, 2] = q2
+        Q[i, 3] = q3
+
+
+@njit(cache=True, nogil=True)
+def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out, extrema, stiff=False):
     """Integrate the hybrid model from t0 to t1 [s] in mode (contact, h), restarting at every
     terminal event in the new mode (the reference engine's loop, compiled).
 
     ev: (cap, 4) buffer for events (t, kind, z, zd); samples: (len(sample_t), 2) filled with
     (z, z') at sample_t; y_out: final state; extrema: (4,) or (5,) out zmin, zmax, zdmin, zdmax [, steps taken in contact mode].
+    stiff: in contact mode, step with the exponential pair of :func:`_etd_pair` instead of
+    Dormand-Prince (exact in the stiff damper term; a different step sequence from scipy's).
     Returns (t_reached, contact, h, n_events, stopped, status, nfev, nsteps, nrejected).
     """
     n = NS
@@ -281,6 +423,10 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     K = np.empty((7, n))
     Q = np.empty((n, 4))
     buf = np.zeros(n)
+    ym = np.empty(n)
+    f_old = np.empty(n)
+    E = np.empty((9, n))  # ETD work vectors
+    PH = np.empty((3, 6))  # phi functions at -c h, -c h/2, -c h/4
     kinds = np.zeros(8, np.int64)
     dirs = np.zeros(8, np.int64)
     terms = np.zeros(8, np.int64)
@@ -319,6 +465,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             nfev += 1
         for k in range(nw):
             g[k] = m.event_value(kinds[k], t, y, p)
+        use_etd = stiff and contact != 0 and p[m.P_CC] > 0.0
+        cdamp = p[m.P_CC] / p[m.P_MBAR]
         seg_steps = 0
         h_prev = 0.0  # size of the step before the current one
         h_last = 0.0
@@ -340,8 +488,12 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     t_new = t1
                 hh = t_new - t
                 h_abs = abs(hh)
-                err = rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol)
-                nfev += 6
+                if use_etd:
+                    err = _etd_pair(t, y, f, hh, p, contact, h, cdamp, y_new, f_new, ym, E, PH, rtol, atol)
+                    nfev += 11
+                else:
+                    err = rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol)
+                    nfev += 6
                 if err < 1:
                     if err == 0:
                         factor = MAX_FACTOR
@@ -368,6 +520,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             for i in range(n):
                 work[i] = y[i]
                 y[i] = y_new[i]
+                f_old[i] = f[i]
                 f[i] = f_new[i]
             t = t_new
             t_end = t
@@ -383,12 +536,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     act[na] = k
                     na += 1
             if na > 0:
-                for i in range(n):
-                    for c in range(4):
-                        acc = 0.0
-                        for j in range(7):
-                            acc += K[j, i] * _P[j, c]
-                        Q[i, c] = acc
+                _make_q(use_etd, K, Q, work, y, ym, f_old, f, hh)
                 have_q = True
                 for a in range(na):
                     roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, work, Q, p, buf)
@@ -423,12 +571,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             # ---- samples in [t_old, t_end]
             while isamp < ns and sample_t[isamp] <= t_end:
                 if not have_q:
-                    for i in range(n):
-                        for c in range(4):
-                            acc = 0.0
-                            for j in range(7):
-                                acc += K[j, i] * _P[j, c]
-                            Q[i, c] = acc
+                    _make_q(use_etd, K, Q, work, y, ym, f_old, f, hh)
                     have_q = True
                 _dense(sample_t[isamp], t_old, hh, work, Q, 2, buf)
                 samples[isamp, 0] = buf[0]
@@ -478,3 +621,31 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     if extrema.shape[0] > 4:
         extrema[4] = csteps
     return t, contact, h, n_ev, stopped, status, nfev, nsteps, nrej
+
+
+@njit(cache=True, nogil=True)
+def etd_fixed_steps(p, y0, contact, h, t0, t1, nsteps):
+    """nsteps equal ETDRK4 steps in a fixed mode (order test of the contact-phase scheme)."""
+    n = y0.shape[0]
+    c = p[m.P_CC] / p[m.P_MBAR] if contact else 0.0
+    y = y0.copy()
+    Nu = np.empty(n)
+    out = np.empty(n)
+    Na = np.empty(n)
+    Nb = np.empty(n)
+    Nc = np.empty(n)
+    a = np.empty(n)
+    b = np.empty(n)
+    cc = np.empty(n)
+    tmp = np.empty(n)
+    hh = (t1 - t0) / nsteps
+    ph1 = np.empty(6)
+    ph2 = np.empty(6)
+    _phis(-c * hh, ph1)
+    _phis(-c * hh / 2, ph2)
+    for k in range(nsteps):
+        _nonlin(t0 + k * hh, y, p, contact, h, c, Nu)
+        etd4_step(t0 + k * hh, y, Nu, hh, p, contact, h, c, ph1, ph2, out, Na, Nb, Nc, a, b, cc, tmp)
+        for i in range(n):
+            y[i] = out[i]
+    return y

@@ -125,7 +125,7 @@ def _extrapolate(sz, szd, n, rz, rzd, out):
 
 
 @njit(cache=True, nogil=True)
-def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev, y_out, info):
+def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev, y_out, info, stiff=False):
     """The period-by-period search of analysis.steady.run_periodic (without the window).
 
     ev: (cap, 4) event buffer of the whole run; y_out: state at the end; info (float, 12):
@@ -163,7 +163,7 @@ def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev,
     for n in range(1, max_periods + 1):
         evv = ev[min(n_ev, cap):]
         t, c2, h2, ne, stopped, st, nf, nsv, nr = _dp45.advance(
-            p, y, contact, h, (n - 1) * tau, n * tau, rtol, atol, nosamp, stop_pen, evv, samp, y_new, ext)
+            p, y, contact, h, (n - 1) * tau, n * tau, rtol, atol, nosamp, stop_pen, evv, samp, y_new, ext, stiff)
         n_ev += ne
         nfev += nf
         nsteps += nsv
@@ -245,7 +245,7 @@ def window_times(t0, t1, k, tau, spp):
 
 
 @njit(cache=True, nogil=True)
-def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev, res):
+def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev, res, stiff=False):
     """Port of analysis.contact_rule.choose_contact_damping (march, early stop at penetration).
 
     p0: parameters (its C_c entry is overwritten in a copy). res (4,): [C_c, penetration,
@@ -262,7 +262,7 @@ def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev,
     for _ in range(60):
         solves += 1
         p[m.P_CC] = c
-        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info)
+        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info, stiff)
         fail = stt == RS_STOPPED or stt == RS_PENETRATED
         pen = max(0.0, z0 - info[5])
         if fail:
@@ -290,7 +290,7 @@ def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev,
         c = math.sqrt(lo * hi)
         solves += 1
         p[m.P_CC] = c
-        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info)
+        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info, stiff)
         fail = stt == RS_STOPPED or stt == RS_PENETRATED
         if fail:
             lo = c
@@ -370,8 +370,8 @@ def _interp_periodic(x, xp, fp, period):
 
 # ----------------------------------------------------------------- one design, compiled
 # per-design settings row q (float64)
-Q_F, Q_NF, Q_MV, Q_BEAT, Q_TAU, Q_TAUP, Q_RE, Q_C0, Q_PREC, Q_AUTO, Q_CC, Q_MAXP, Q_STOL, Q_MAXC, Q_AVG, Q_SPP, Q_RTOL, Q_SHOOT = range(18)
-N_Q = 18
+Q_F, Q_NF, Q_MV, Q_BEAT, Q_TAU, Q_TAUP, Q_RE, Q_C0, Q_PREC, Q_AUTO, Q_CC, Q_MAXP, Q_STOL, Q_MAXC, Q_AVG, Q_SPP, Q_RTOL, Q_SHOOT, Q_STIFF = range(19)
+N_Q = 19
 N_SC = 30  # len(analysis.outputs.SCALARS), same order
 # design status codes of the batch
 DS_OK, DS_NOT_PERIODIC, DS_PENETRATED, DS_STOPPED, DS_FAILED, DS_NO_CC, DS_EVENTS = range(7)
@@ -416,7 +416,7 @@ def solve_design(p_in, q, ev, sc, stats):
     cc_solves = 0
     if q[Q_AUTO] != 0.0:
         res = np.zeros(4)
-        r = contact_rule(p, rtol, atol, tau, maxp, stol, maxc, q[Q_C0], q[Q_PREC], ev, res)
+        r = contact_rule(p, rtol, atol, tau, maxp, stol, maxc, q[Q_C0], q[Q_PREC], ev, res, q[Q_STIFF] != 0.0)
         cc_solves = int(res[2])
         stats[6] = cc_solves
         if r != 0:
@@ -428,7 +428,7 @@ def solve_design(p_in, q, ev, sc, stats):
     sc[23] = cc
     y = np.empty(m.N_STATE)
     info = np.empty(12)
-    st = steady(p, rtol, atol, tau, maxp, stol, maxc, False, q[Q_SHOOT] != 0.0, ev, y, info)
+    st = steady(p, rtol, atol, tau, maxp, stol, maxc, False, q[Q_SHOOT] != 0.0, ev, y, info, q[Q_STIFF] != 0.0)
     n = int(info[0])
     cycle = int(info[1])
     n_ev = int(info[9])
@@ -455,7 +455,7 @@ def solve_design(p_in, q, ev, sc, stats):
     cap = ev.shape[0]
     evv = ev[min(n_ev, cap):]
     t, c2, h2, ne, stopped, ast, nf, nsv, nr = _dp45.advance(
-        p, y, int(info[3]), int(info[4]), t0, t1, rtol, atol, stimes, False, evv, samples, y_end, ext)
+        p, y, int(info[3]), int(info[4]), t0, t1, rtol, atol, stimes, False, evv, samples, y_end, ext, q[Q_STIFF] != 0.0)
     stats[4] += nf
     stats[5] += nsv
     n_ev += ne

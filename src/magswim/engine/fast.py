@@ -27,7 +27,10 @@ _NO_SAMPLES = np.zeros(0)
 
 
 class FastEngine(Engine):
-    """Compiled Dormand-Prince 5(4), scipy's error control, exact event location (SI)."""
+    """Compiled Dormand-Prince 5(4), scipy's error control, exact event location (SI).
+
+    ``shooting``: secant-Newton acceleration of the steady-state march. ``stiff``: step the
+    contact phase with an exponential Runge-Kutta pair (opt-in; different step sequence)."""
 
     name = "fast"
     method = "RK45 (Dormand-Prince 5(4)), compiled"
@@ -44,7 +47,7 @@ class FastEngine(Engine):
             ev = np.empty((cap, 4))
             t, c, hh, n_ev, stopped, status, nfev, nsteps, nrej = _dp45.advance(
                 p, np.asarray(y, dtype=float), int(contact), int(h), float(t0), float(t1), float(self.rtol), atol, st,
-                bool(stop_on_penetration), ev, samples, y_out, ext)
+                bool(stop_on_penetration), ev, samples, y_out, ext, bool(self.stiff))
             if n_ev <= cap:
                 break
             cap = 2 * n_ev
@@ -56,9 +59,10 @@ class FastEngine(Engine):
                        status=_STATUS[status], message=_MESSAGE[status])
 
     # ---------------------------------------------------------------- whole runs, compiled
-    def __init__(self, rtol: float = 1e-8, shooting: bool = True):
+    def __init__(self, rtol: float = 1e-8, shooting: bool = True, stiff: bool = False):
         super().__init__(rtol)
         self.shooting = shooting
+        self.stiff = stiff
 
     def run_periodic(self, design, p, stop_on_penetration=False, with_window=True):
         """analysis.steady.run_periodic, compiled (see :mod:`magswim.engine._periodic`).
@@ -80,7 +84,7 @@ class FastEngine(Engine):
         while True:
             ev = np.empty((cap, 4))
             st = _periodic.steady(p, float(self.rtol), atol, tau, int(sol.max_periods), float(sol.steady_tolerance),
-                                  int(sol.max_cycle), bool(stop_on_penetration), bool(shoot), ev, y, info)
+                                  int(sol.max_cycle), bool(stop_on_penetration), bool(shoot), ev, y, info, bool(self.stiff))
             if int(info[9]) <= cap:
                 break
             cap = 2 * int(info[9])
@@ -116,7 +120,7 @@ class FastEngine(Engine):
                            events, min(zmin_run, adv.zmin), max(zmax_run, adv.zmax), adv.zmin, adv.zmax, stats)
 
 
-def design_rows(design, phase0=None):
+def design_rows(design, phase0=None, stiff=False):
     """(p, q): packed parameters and the settings row of :func:`_periodic.solve_design` (SI).
 
     ``p`` carries the design's C_c (0 when 'auto': the rule sets it)."""
@@ -149,4 +153,5 @@ def design_rows(design, phase0=None):
     q[_periodic.Q_SPP] = sol.samples_per_period
     q[_periodic.Q_RTOL] = sol.rtol
     q[_periodic.Q_SHOOT] = 1.0
+    q[_periodic.Q_STIFF] = 1.0 if stiff else 0.0
     return p, q

@@ -77,6 +77,10 @@ def rotor_interaction(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, sig
       T_complete T_paper plus the couples m_k x B_0(P_k) on the rotor dipoles [N m]
                  (equals -dU/dphi);
       U          magnetic interaction energy [J].
+
+    This is ``dipole_force``, ``dipole_field`` and ``dipole_energy`` written out for the
+    geometry (all offsets in the plane x = lambda, flap dipole along e_z), sharing the
+    distance powers; tests check it against the general kernels term by term.
     """
     fz = 0.0
     tp = 0.0
@@ -84,26 +88,41 @@ def rotor_interaction(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, sig
     u = 0.0
     m0z = -flap_sign * m_flap
     step = 2.0 * math.pi / n_magnets
+    c = math.cos(phi)
+    s = math.sin(phi)
+    cs = math.cos(step)
+    ss = math.sin(step)
     for k in range(n_magnets):
-        a = phi + k * step
-        s = math.sin(a)
-        c = math.cos(a)
+        if k > 0:  # rotate (c, s) by one step
+            c, s = c * cs - s * ss, s * cs + c * ss
         py = -radius * s
         pz = radius * c
         mk = signs[k] * m_rotor
         mky = -mk * s
         mkz = mk * c
-        ry = -py
+        ry = -py  # offset P - P_k (x component 0)
         rz = z - pz
-        fx_, fy, fzk = dipole_force(0.0, ry, rz, 0.0, mky, mkz, 0.0, 0.0, m0z)
+        r2 = ry * ry + rz * rz
+        inv_r2 = 1.0 / r2
+        inv_r5 = inv_r2 * inv_r2 / math.sqrt(r2)
+        mkr = mky * ry + mkz * rz
+        m0r = m0z * rz
+        mm = mkz * m0z
+        q = 5.0 * mkr * m0r * inv_r2
+        cf = 3.0 * MU0_4PI * inv_r5
+        fy = cf * (m0r * mky + mm * ry - q * ry)
+        fzk = cf * (mkr * m0z + m0r * mkz + mm * rz - q * rz)
         fz += fzk
         # eq. (10): T = -sum (P_k - C) x F_k ; x-component
         tx = -(py * fzk - pz * fy)
         tp += tx
-        # couple on rotor dipole k from the flap dipole's field at P_k
-        bx, by, bz = dipole_field(0.0, -ry, -rz, 0.0, 0.0, m0z)
+        # couple m_k x B_0(P_k), B_0 the flap dipole's field at offset -r
+        cb = MU0_4PI * inv_r5
+        by = cb * 3.0 * m0r * ry
+        bz = cb * (3.0 * m0r * rz - m0z * r2)
         tc += tx + (mky * bz - mkz * by)
-        u += dipole_energy(0.0, ry, rz, 0.0, mky, mkz, 0.0, 0.0, m0z)
+        # U = -m0 . B_k(P)
+        u -= m0z * cb * (3.0 * mkr * rz - mkz * r2)
     return fz, tp, tc, u
 
 
