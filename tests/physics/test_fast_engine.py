@@ -226,11 +226,14 @@ def test_compiled_helpers_equal_python_definitions(prototype):
         d = prototype.with_changes({"magnets.orientation": orient})
         p = _params(d, CC)
         np.testing.assert_allclose(_periodic.state_scales(p), state_scales(p), rtol=1e-15)
+        # the frozen-flap summary (root-bracketed Gauss-Legendre) against a dense midpoint rule
         _phi, _tp, _tc, e, peak, ppeak = frozen_outputs(p)
-        e2, peak2, ppeak2 = _periodic.frozen(p, 20000)
-        assert e2 == pytest.approx(e, rel=1e-11)
-        assert peak2 == pytest.approx(peak, rel=1e-12)
-        assert ppeak2 == pytest.approx(ppeak, rel=1e-12)
+        n = 400_000
+        phi = (np.arange(n) + 0.5) * (2 * np.pi / n)
+        tp = m.frozen_torque_series(phi, p)[:, 1]
+        assert e == pytest.approx(np.maximum(-tp, 0.0).sum() * (2 * np.pi / n), rel=1e-8)
+        assert peak == pytest.approx(max(0.0, -tp.min()), rel=1e-9)
+        assert ppeak == pytest.approx(peak * p[m.P_OMEGA], rel=1e-14)
     d = prototype
     p = _params(d, CC)
     run = run_periodic(d, FastEngine(1e-8), p)

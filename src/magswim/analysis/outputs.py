@@ -50,19 +50,17 @@ SCALARS = {
 }
 
 
-def frozen_outputs(p: np.ndarray, n: int = 20000):
+def frozen_outputs(p: np.ndarray, n: int = 3600):
     """Torque with the flap frozen at z0 over one revolution (Fig. 7).
 
-    Returns (phi, T_paper, T_complete, energy per revolution [J], peak torque, peak power).
-    Midpoint rule in phi on n points (the integrand is periodic and Lipschitz).
+    Returns (phi, T_paper, T_complete, energy per revolution [J], peak torque [N m], peak
+    power [W]): the curves on ``n`` points for plotting, the scalars from
+    :func:`magswim.physics.model.frozen_summary` (root-bracketed Gauss-Legendre quadrature).
     """
     phi = (np.arange(n) + 0.5) * (2 * math.pi / n)
     res = m.frozen_torque_series(phi, p)
-    tp = res[:, 1]
-    omega = p[m.P_OMEGA]
-    dt = (2 * math.pi / n) / omega
-    pabs = np.maximum(-tp * omega, 0.0)
-    return phi, tp, res[:, 2], float(pabs.sum() * dt), float(max(0.0, -tp.min())), float(pabs.max())
+    energy, peak, ppeak = m.frozen_summary(p)
+    return phi, res[:, 1], res[:, 2], float(energy), float(peak), float(ppeak)
 
 
 def _robot_energy(design, run: PeriodicRun, t_paper: np.ndarray, e_flap_rev: float) -> float:

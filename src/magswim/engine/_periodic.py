@@ -321,37 +321,6 @@ def count_beats(ev, n_ev, z0, threshold, t_start, t_end):
 
 
 @njit(cache=True, nogil=True)
-def frozen(p, n):
-    """Port of analysis.outputs.frozen_outputs reductions: (energy per revolution [J], peak torque
-    [N m], peak power [W]). With equal rotor-magnet signs and n divisible by N_m, the torque repeats
-    every 2 pi / N_m, so one N_m-th of the points is evaluated and the sum multiplied."""
-    nm = int(p[m.P_NM])
-    signs = p[m.N_SCALAR:m.N_SCALAR + nm]
-    same = True
-    for k in range(1, nm):
-        if signs[k] != signs[0]:
-            same = False
-    reps = nm if (same and n % nm == 0) else 1
-    npts = n // reps
-    omega = p[m.P_OMEGA]
-    dt = (2 * math.pi / n) / omega
-    s = 0.0
-    tmin = np.inf
-    pmax = 0.0
-    first = True
-    for i in range(npts):
-        phi = (i + 0.5) * (2 * math.pi / n)
-        fm, tp, tc, u = m.rotor_interaction(p[m.P_Z0], phi, nm, p[m.P_RM], p[m.P_MROT], p[m.P_MFLAP], p[m.P_S0], signs)
-        pa = max(-tp * omega, 0.0)
-        s += pa
-        tmin = min(tmin, tp)
-        if first or pa > pmax:
-            pmax = pa
-            first = False
-    return s * reps * dt, max(0.0, -tmin), pmax
-
-
-@njit(cache=True, nogil=True)
 def _interp_periodic(x, xp, fp, period):
     """np.interp(x, xp, fp, period=period) for sorted xp in [0, period)."""
     xm = x % period
@@ -523,7 +492,7 @@ def solve_design(p_in, q, ev, sc, stats):
         for i in range(nt):
             e += max(-tot[i] * omega, 0.0)
         e_robot = e * dt / T / f
-    e_fr, peak_fr, ppeak_fr = frozen(p, 20000)
+    e_fr, peak_fr, ppeak_fr = m.frozen_summary(p)
     beats = count_beats(ev, min(n_ev, cap), z0, q[Q_BEAT], t0, t1)
     mv = q[Q_MV]
     sc[1] = mv * d5 / T

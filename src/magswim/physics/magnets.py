@@ -66,10 +66,18 @@ def coaxial_force(moment_a, moment_b, distance):
 
 @kernel
 def rotor_interaction(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, signs):
+    """Superposed interaction of the rotor magnets with the flap magnet; see :func:`rotor_sum`
+    (``signs`` holds the N_m signs s_k)."""
+    return rotor_sum(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, signs, 0)
+
+
+@kernel
+def rotor_sum(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, signs, offset):
     """Superposed interaction of the rotor magnets with the flap magnet at (lambda, 0, z).
 
     Parameters: z [m]; phi [rad] rotor angle of magnet 0; n_magnets N_m; radius r_m [m];
-    m_rotor, m_flap [A m^2]; flap_sign s_0; signs: array of N_m values s_k.
+    m_rotor, m_flap [A m^2]; flap_sign s_0; signs[offset + k] = s_k (an array holding the
+    N_m signs from ``offset``, so that a packed parameter array can be passed without a slice).
 
     Returns (F_z, T_paper, T_complete, U):
       F_z        eq. (4), z-force on the flap magnet [N];
@@ -97,7 +105,7 @@ def rotor_interaction(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, sig
             c, s = c * cs - s * ss, s * cs + c * ss
         py = -radius * s
         pz = radius * c
-        mk = signs[k] * m_rotor
+        mk = signs[offset + k] * m_rotor
         mky = -mk * s
         mkz = mk * c
         ry = -py  # offset P - P_k (x component 0)
