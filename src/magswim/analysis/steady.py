@@ -5,7 +5,11 @@ tau_m = 1/(N_m f). The motion is steady with cycle p (in periods) when the state
 after a period equals the state p periods earlier to ``steady_tolerance`` times
 the range of z and z' over that cycle. p = 1 is tried first, then up to
 ``max_cycle`` (period doubling at high frequency). The averaging window is the
-``average_cycles`` cycles that follow, integrated once more with samples.
+cycle just found (its periods were sampled as they were integrated), followed by
+``average_cycles - 1`` more cycles when more than one is asked for.
+
+Samples of period j (from (j-1) tau_m) are at (j-1) tau_m + i tau_m / S, i = 0..S-1
+(S = ``solver.samples_per_period``); the window's last sample is its end state.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ class PeriodicRun:
     p: np.ndarray  # packed parameters
     status: str  # "ok" | "not_periodic" | "penetrated" | "stopped" | "failed"
     message: str
-    periods: int  # periods integrated before the window
+    periods: int  # periods integrated until the steady cycle was confirmed (the window's first cycle included)
     cycle: int  # periods per steady cycle
     steady: bool
     tau_m: float
@@ -75,6 +79,7 @@ def run_periodic(design, engine: Engine, p: np.ndarray, stop_on_penetration: boo
         return engine.run_periodic(design, p, stop_on_penetration=stop_on_penetration, with_window=with_window)
     sol = design.solver
     tau = design.derived.tau_m
+    spp = sol.samples_per_period if with_window else 0
     y = np.zeros(m.N_STATE)
     y[0] = p[m.P_Z0]
     contact, h = m.initial_mode(0.0, y, p)
@@ -82,13 +87,16 @@ def run_periodic(design, engine: Engine, p: np.ndarray, stop_on_penetration: boo
     states = [((y[0], y[1]), (contact, h))]
     full_states = [y.copy()]
     ranges = []
+    period_samples = []  # (times, samples) of each period, the last max_cycle kept
     events: list = []
     zmin_run = zmax_run = y[0]
     status, message = "not_periodic", f"no periodic steady state within solver.max_periods = {sol.max_periods}"
     cycle = 0
     n = 0
     for n in range(1, sol.max_periods + 1):
-        adv = engine.advance(p, y, contact, h, (n - 1) * tau, n * tau, stop_on_penetration=stop_on_penetration)
+        times = period_times(n, tau, spp) if spp else None
+        adv = engine.advance(p, y, contact, h, (n - 1) * tau, n * tau, sample_times=times,
+                             stop_on_penetration=stop_on_penetration)
         stats.add(adv)
         events.extend(adv.events)
         zmin_run, zmax_run = min(zmin_run, adv.zmin), max(zmax_run, adv.zmax)
@@ -101,30 +109,50 @@ def run_periodic(design, engine: Engine, p: np.ndarray, stop_on_penetration: boo
         states.append(((y[0], y[1]), (contact, h)))
         full_states.append(y.copy())
         ranges.append((adv.zmin, adv.zmax, adv.zdmin, adv.zdmax))
+        if spp:
+            period_samples.append((times, adv.samples))
+            del period_samples[:-sol.max_cycle]
         cycle = _steady_cycle(states, ranges, sol.steady_tolerance, sol.max_cycle)
         if cycle:
             status, message = "ok", f"periodic steady state (cycle of {cycle} period(s)) after {n} periods"
             break
     steady = cycle > 0
     if not steady:
-        cycle = sol.max_cycle
+        cycle = min(sol.max_cycle, n)
     if not with_window:
         return PeriodicRun(p, status, message, n, cycle, steady, tau, n * tau, n * tau, y, y, np.zeros(0),
                            np.zeros((0, 2)), events, zmin_run, zmax_run, zmin_run, zmax_run, stats, full_states)
-    k = cycle * sol.average_cycles
-    t0 = n * tau
-    t1 = (n + k) * tau
-    ns = k * sol.samples_per_period
-    sample_t = t0 + np.arange(ns + 1) * (tau / sol.samples_per_period)
-    sample_t[-1] = t1
-    adv = engine.advance(p, y, contact, h, t0, t1, sample_times=sample_t)
-    stats.add(adv)
-    events.extend(adv.events)
-    if adv.status != "ok":
-        status, message = adv.status, adv.message
-    zmin_run, zmax_run = min(zmin_run, adv.zmin), max(zmax_run, adv.zmax)
-    return PeriodicRun(p, status, message, n, cycle, steady, tau, t0, t1, y.copy(), adv.y.copy(), sample_t, adv.samples,
-                       events, zmin_run, zmax_run, adv.zmin, adv.zmax, stats, full_states)
+    # the window: the last `cycle` periods (already sampled), then more cycles if asked for
+    t0 = (n - cycle) * tau
+    y_start = full_states[n - cycle]
+    t_parts = [period_samples[-cycle + i][0] for i in range(cycle)]
+    s_parts = [period_samples[-cycle + i][1] for i in range(cycle)]
+    zmin_win = min(r[0] for r in ranges[-cycle:])
+    zmax_win = max(r[1] for r in ranges[-cycle:])
+    extra = cycle * (sol.average_cycles - 1)
+    y_end = y
+    if extra:
+        times = np.concatenate([period_times(j, tau, spp) for j in range(n + 1, n + extra + 1)])
+        adv = engine.advance(p, y, contact, h, n * tau, (n + extra) * tau, sample_times=times)
+        stats.add(adv)
+        events.extend(adv.events)
+        if adv.status != "ok":
+            status, message = adv.status, adv.message
+        zmin_run, zmax_run = min(zmin_run, adv.zmin), max(zmax_run, adv.zmax)
+        zmin_win, zmax_win = min(zmin_win, adv.zmin), max(zmax_win, adv.zmax)
+        t_parts.append(times)
+        s_parts.append(adv.samples)
+        y_end = adv.y
+    t1 = (n + extra) * tau
+    sample_t = np.concatenate(t_parts + [np.array([t1])])
+    sample_zzd = np.concatenate(s_parts + [y_end[None, :2]])
+    return PeriodicRun(p, status, message, n, cycle, steady, tau, t0, t1, y_start.copy(), y_end.copy(), sample_t,
+                       sample_zzd, events, zmin_run, zmax_run, zmin_win, zmax_win, stats, full_states)
+
+
+def period_times(j: int, tau: float, spp: int) -> np.ndarray:
+    """Sample times of period j (1-based): (j-1) tau + i tau/spp, i = 0..spp-1 [s]."""
+    return (j - 1) * tau + np.arange(spp) * (tau / spp)
 
 
 def count_beats(events, z0: float, threshold: float, t_start: float, t_end: float) -> int:

@@ -125,11 +125,15 @@ def _extrapolate(sz, szd, n, rz, rzd, out):
 
 
 @njit(cache=True, nogil=True)
-def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev, y_out, info, stiff=False):
-    """The period-by-period search of analysis.steady.run_periodic (without the window).
+def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev, y_out, info, stiff,
+           spp, ring_s, ring_y, rng):
+    """The period-by-period search of analysis.steady.run_periodic.
 
     ev: (cap, 4) event buffer of the whole run; y_out: state at the end; info (float, 12):
     [periods, cycle, status, contact, h, zmin_run, zmax_run, nfev, nsteps, n_events, path, t_end].
+    spp > 0: period j is sampled at analysis.steady.period_times into ring_s[(j-1) % max_cycle]
+    ((max_cycle, spp, 2)); ring_y[j % (max_cycle+1)] holds the state after period j (after a
+    Newton update, the updated state); rng (max_periods, 4) gets each period's ranges.
     """
     n_st = m.N_STATE
     y = np.zeros(n_st)
@@ -138,7 +142,6 @@ def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev,
     sz = np.empty(max_periods + 1)
     szd = np.empty(max_periods + 1)
     smode = np.empty(max_periods + 1, np.int64)
-    rng = np.empty((max_periods, 4))
     sz[0] = y[0]
     szd[0] = y[1]
     smode[0] = 2 * contact + h
@@ -148,6 +151,11 @@ def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev,
     ext = np.empty(5)
     nosamp = np.zeros(0)
     samp = np.zeros((0, 2))
+    stimes = np.empty(spp)
+    nring = max_cycle + 1
+    if spp > 0:
+        for i in range(n_st):
+            ring_y[0, i] = y[i]
     xs = np.empty(2)
     cap = ev.shape[0]
     n_ev = 0
@@ -162,8 +170,15 @@ def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev,
     t_end = 0.0
     for n in range(1, max_periods + 1):
         evv = ev[min(n_ev, cap):]
-        t, c2, h2, ne, stopped, st, nf, nsv, nr = _dp45.advance(
-            p, y, contact, h, (n - 1) * tau, n * tau, rtol, atol, nosamp, stop_pen, evv, samp, y_new, ext, stiff)
+        if spp > 0:
+            for i in range(spp):
+                stimes[i] = (n - 1) * tau + i * (tau / spp)
+            t, c2, h2, ne, stopped, st, nf, nsv, nr = _dp45.advance(
+                p, y, contact, h, (n - 1) * tau, n * tau, rtol, atol, stimes, stop_pen, evv,
+                ring_s[(n - 1) % max_cycle], y_new, ext, stiff)
+        else:
+            t, c2, h2, ne, stopped, st, nf, nsv, nr = _dp45.advance(
+                p, y, contact, h, (n - 1) * tau, n * tau, rtol, atol, nosamp, stop_pen, evv, samp, y_new, ext, stiff)
         n_ev += ne
         nfev += nf
         nsteps += nsv
@@ -183,6 +198,9 @@ def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev,
             break
         for i in range(n_st):
             y[i] = y_new[i]
+        if spp > 0:
+            for i in range(n_st):
+                ring_y[n % nring, i] = y[i]
         contact, h = c2, h2
         sz[n] = y[0]
         szd[n] = y[1]
@@ -211,6 +229,9 @@ def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev,
                     # Newton update of (z, z'); the running integrals are not part of the map
                     y[0] = xs[0]
                     y[1] = xs[1]
+                    if spp > 0:
+                        ring_y[n % nring, 0] = y[0]
+                        ring_y[n % nring, 1] = y[1]
                     sz[n] = y[0]
                     szd[n] = y[1]
                     first_valid = n
@@ -234,6 +255,59 @@ def steady(p, rtol, atol, tau, max_periods, tol, max_cycle, stop_pen, shoot, ev,
 
 
 @njit(cache=True, nogil=True)
+def steady_window(p, rtol, atol, tau, n, cycle, avg, spp, max_cycle, contact, h, y_march, ring_s, ring_y, rng, ev_tail,
+                  stiff):
+    """The averaging window of analysis.steady.run_periodic from the march's ring buffers: the last
+    ``cycle`` periods, then cycle*(avg-1) more periods integrated here.
+
+    Returns (times (ns+1,), samples (ns+1, 2), y_start, y_end, zmin_win, zmax_win, t0, t1,
+    n_events, nfev, nsteps, status)."""
+    extra = cycle * (avg - 1)
+    ns = (cycle + extra) * spp
+    times = np.empty(ns + 1)
+    samples = np.empty((ns + 1, 2))
+    for idx in range(cycle):
+        j = n - cycle + 1 + idx
+        src = ring_s[(j - 1) % max_cycle]
+        for i in range(spp):
+            times[idx * spp + i] = (j - 1) * tau + i * (tau / spp)
+            samples[idx * spp + i, 0] = src[i, 0]
+            samples[idx * spp + i, 1] = src[i, 1]
+    y_start = ring_y[(n - cycle) % (max_cycle + 1)].copy()
+    zmin = np.inf
+    zmax = -np.inf
+    for k in range(n - cycle, n):
+        zmin = min(zmin, rng[k, 0])
+        zmax = max(zmax, rng[k, 1])
+    y_end = y_march.copy()
+    ne = 0
+    nf = 0
+    nsv = 0
+    ast = _dp45.ST_OK
+    if extra > 0:
+        m0 = cycle * spp
+        st_x = np.empty(extra * spp)
+        for idx in range(extra):
+            j = n + 1 + idx
+            for i in range(spp):
+                st_x[idx * spp + i] = (j - 1) * tau + i * (tau / spp)
+        sm_x = np.full((extra * spp, 2), np.nan)
+        ext = np.empty(5)
+        t, c2, h2, ne, stopped, ast, nf, nsv, nr = _dp45.advance(
+            p, y_march, contact, h, n * tau, (n + extra) * tau, rtol, atol, st_x, False, ev_tail, sm_x, y_end, ext, stiff)
+        for i in range(extra * spp):
+            times[m0 + i] = st_x[i]
+            samples[m0 + i, 0] = sm_x[i, 0]
+            samples[m0 + i, 1] = sm_x[i, 1]
+        zmin = min(zmin, ext[0])
+        zmax = max(zmax, ext[1])
+    times[ns] = (n + extra) * tau
+    samples[ns, 0] = y_end[0]
+    samples[ns, 1] = y_end[1]
+    return times, samples, y_start, y_end, zmin, zmax, (n - cycle) * tau, (n + extra) * tau, ne, nf, nsv, ast
+
+
+@njit(cache=True, nogil=True)
 def window_times(t0, t1, k, tau, spp):
     """Sample times of the window [t0, t1] (as analysis.steady.run_periodic builds them)."""
     ns = k * spp
@@ -252,6 +326,9 @@ def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev,
     solves, inactive]. Returns 0, or -1 when no C_c prevents penetration."""
     p = p0.copy()
     z0 = p[m.P_Z0]
+    no_ring_s = np.zeros((1, 0, 2))
+    no_ring_y = np.zeros((1, m.N_STATE))
+    rng = np.empty((max_periods, 4))
     y_out = np.empty(m.N_STATE)
     info = np.empty(12)
     solves = 0
@@ -262,7 +339,8 @@ def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev,
     for _ in range(60):
         solves += 1
         p[m.P_CC] = c
-        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info, stiff)
+        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info, stiff,
+                     0, no_ring_s, no_ring_y, rng)
         fail = stt == RS_STOPPED or stt == RS_PENETRATED
         pen = max(0.0, z0 - info[5])
         if fail:
@@ -290,7 +368,8 @@ def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev,
         c = math.sqrt(lo * hi)
         solves += 1
         p[m.P_CC] = c
-        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info, stiff)
+        stt = steady(p, rtol, atol, tau, max_periods, tol, max_cycle, True, False, ev, y_out, info, stiff,
+                     0, no_ring_s, no_ring_y, rng)
         fail = stt == RS_STOPPED or stt == RS_PENETRATED
         if fail:
             lo = c
@@ -397,7 +476,12 @@ def solve_design(p_in, q, ev, sc, stats):
     sc[23] = cc
     y = np.empty(m.N_STATE)
     info = np.empty(12)
-    st = steady(p, rtol, atol, tau, maxp, stol, maxc, False, q[Q_SHOOT] != 0.0, ev, y, info, q[Q_STIFF] != 0.0)
+    spp = int(q[Q_SPP])
+    ring_s = np.empty((maxc, spp, 2))
+    ring_y = np.empty((maxc + 1, m.N_STATE))
+    rng = np.empty((maxp, 4))
+    st = steady(p, rtol, atol, tau, maxp, stol, maxc, False, q[Q_SHOOT] != 0.0, ev, y, info, q[Q_STIFF] != 0.0,
+                spp, ring_s, ring_y, rng)
     n = int(info[0])
     cycle = int(info[1])
     n_ev = int(info[9])
@@ -412,19 +496,12 @@ def solve_design(p_in, q, ev, sc, stats):
         return code
     code = DS_OK if st == RS_OK else DS_NOT_PERIODIC
     if cycle == 0:
-        cycle = maxc
-    k = cycle * int(q[Q_AVG])
-    spp = int(q[Q_SPP])
-    t0 = n * tau
-    t1 = (n + k) * tau
-    stimes = window_times(t0, t1, k, tau, spp)
-    samples = np.full((stimes.shape[0], 2), np.nan)
-    y_end = np.empty(m.N_STATE)
-    ext = np.empty(5)
+        cycle = min(maxc, n)
     cap = ev.shape[0]
     evv = ev[min(n_ev, cap):]
-    t, c2, h2, ne, stopped, ast, nf, nsv, nr = _dp45.advance(
-        p, y, int(info[3]), int(info[4]), t0, t1, rtol, atol, stimes, False, evv, samples, y_end, ext, q[Q_STIFF] != 0.0)
+    (stimes, samples, y_start, y_end, zmin_win, zmax_win, t0, t1, ne, nf, nsv, ast) = steady_window(
+        p, rtol, atol, tau, n, cycle, int(q[Q_AVG]), spp, maxc, int(info[3]), int(info[4]), y, ring_s, ring_y, rng,
+        evv, q[Q_STIFF] != 0.0)
     stats[4] += nf
     stats[5] += nsv
     n_ev += ne
@@ -436,7 +513,10 @@ def solve_design(p_in, q, ev, sc, stats):
     if n_ev > cap:
         stats[0] = DS_EVENTS
         return DS_EVENTS
-    zmin_run = min(info[5], ext[0])
+    zmin_run = info[5]
+    if zmin_win < zmin_run:
+        zmin_run = zmin_win
+    y = y_start
     z0 = p[m.P_Z0]
     f = q[Q_F]
     T = t1 - t0
@@ -513,8 +593,8 @@ def solve_design(p_in, q, ev, sc, stats):
     sc[16] = e_fr
     sc[17] = ppeak_fr
     sc[18] = 60.0 * beats / T
-    sc[19] = ext[1] - ext[0]
-    sc[20] = ext[1] - z0
+    sc[19] = zmax_win - zmin_win
+    sc[20] = zmax_win - z0
     sc[21] = tip_max - tip_min
     sc[22] = max(0.0, z0 - zmin_run)
     sc[24] = p[m.P_PHI0]

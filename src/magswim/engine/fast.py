@@ -80,11 +80,17 @@ class FastEngine(Engine):
         shoot = self.shooting and not stop_on_penetration
         y = np.empty(m.N_STATE)
         info = np.empty(12)
+        spp = int(sol.samples_per_period) if with_window else 0
+        maxc = int(sol.max_cycle)
+        ring_s = np.empty((maxc, spp, 2))
+        ring_y = np.empty((maxc + 1, m.N_STATE))
+        rng = np.empty((int(sol.max_periods), 4))
         cap = 1024
         while True:
             ev = np.empty((cap, 4))
             st = _periodic.steady(p, float(self.rtol), atol, tau, int(sol.max_periods), float(sol.steady_tolerance),
-                                  int(sol.max_cycle), bool(stop_on_penetration), bool(shoot), ev, y, info, bool(self.stiff))
+                                  maxc, bool(stop_on_penetration), bool(shoot), ev, y, info, bool(self.stiff),
+                                  spp, ring_s, ring_y, rng)
             if int(info[9]) <= cap:
                 break
             cap = 2 * int(info[9])
@@ -104,20 +110,25 @@ class FastEngine(Engine):
         message = (f"periodic steady state (cycle of {cycle} period(s)) after {n} periods" if steady
                    else f"no periodic steady state within solver.max_periods = {sol.max_periods}")
         if not steady:
-            cycle = sol.max_cycle
+            cycle = min(sol.max_cycle, n)
         if not with_window:
             return PeriodicRun(p, status, message, n, cycle, steady, tau, n * tau, n * tau, y, y, np.zeros(0),
                                np.zeros((0, 2)), events, zmin_run, zmax_run, zmin_run, zmax_run, stats)
-        k = cycle * sol.average_cycles
-        t0, t1 = n * tau, (n + k) * tau
-        sample_t = _periodic.window_times(t0, t1, k, tau, sol.samples_per_period)
-        adv = self.advance(p, y, int(info[3]), int(info[4]), t0, t1, sample_times=sample_t)
-        stats.add(adv)
-        events.extend(adv.events)
-        if adv.status != "ok":
-            status, message = adv.status, adv.message
-        return PeriodicRun(p, status, message, n, cycle, steady, tau, t0, t1, y.copy(), adv.y.copy(), sample_t, adv.samples,
-                           events, min(zmin_run, adv.zmin), max(zmax_run, adv.zmax), adv.zmin, adv.zmax, stats)
+        ev_tail = np.empty((max(256, 64 * cycle * sol.average_cycles), 4))
+        (times, samples, y_start, y_end, zmin_win, zmax_win, t0, t1, ne, nf, nsv, ast) = _periodic.steady_window(
+            p, float(self.rtol), atol, tau, n, cycle, int(sol.average_cycles), spp, maxc, int(info[3]), int(info[4]), y,
+            ring_s, ring_y, rng, ev_tail, bool(self.stiff))
+        if ne > ev_tail.shape[0]:
+            raise RuntimeError("too many events in the averaging window")
+        stats.nfev += int(nf)
+        stats.nsteps += int(nsv)
+        stats.nevents += int(ne)
+        events.extend((float(ev_tail[i, 0]), int(ev_tail[i, 1]), float(ev_tail[i, 2]), float(ev_tail[i, 3]))
+                      for i in range(ne))
+        if ast != _dp45.ST_OK:
+            status, message = _STATUS[ast], _MESSAGE[ast]
+        return PeriodicRun(p, status, message, n, cycle, steady, tau, t0, t1, y_start, y_end, times, samples, events,
+                           min(zmin_run, zmin_win), max(zmax_run, zmax_win), zmin_win, zmax_win, stats)
 
 
 def design_rows(design, phase0=None, stiff=False):
