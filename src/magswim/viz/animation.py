@@ -85,7 +85,7 @@ def animate(result, path: str | Path, frames: int = 90, periods: int = 2, fps: i
 
     with plt.rc_context({**RC, "axes.grid": False}):
         fig = plt.figure(figsize=(9.0, 6.4))
-        gs = fig.add_gridspec(2, 2, height_ratios=(1.5, 1.0), width_ratios=(1.7, 1.0))
+        gs = fig.add_gridspec(2, 2, height_ratios=(1.5, 1.0), width_ratios=(1.7, 1.0), hspace=0.45)
         side, end, trace = fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1]), fig.add_subplot(gs[1, :])
         zmax = max(float(st["z"].max()), z0) + 3e-3
         wall_z = z0 - mt / 2
