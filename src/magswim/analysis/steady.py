@@ -45,7 +45,7 @@ class PeriodicRun:
     zmin_win: float
     zmax_win: float
     stats: EngineStats = field(default_factory=EngineStats)
-    boundary_states: list = field(default_factory=list)
+    boundary_states: list = field(default_factory=list)  # full state after each march period (reference driver)
 
 
 def _steady_cycle(states, ranges, tol, max_cycle):

@@ -251,19 +251,21 @@ class Design:
     @cached_property
     def derived(self) -> Derived:
         f, m, r, fl, b, d, c, t = (self.flap, self.magnets, self.rotor, self.fluid, self.body, self.drive, self.contact, self.thrust)
+        from ..physics import beam, fluid, thrust
+
         lam = f.magnet_position if f.magnet_position is not None else f.length - m.length / 2
         mb = f.beam_mass if f.beam_mass is not None else f.density * f.width * f.thickness * f.length
-        I = f.width * f.thickness**3 / 12
-        kb = 3 * f.youngs_modulus * I / lam**3
+        I = beam.second_moment(f.width, f.thickness)
+        kb = beam.stiffness(f.youngs_modulus, I, lam)
         added = fl.added_mass_coefficient * fl.density * math.pi * f.width**2 / 4 * f.length * 33 / 140
-        mbar = m.mass + 33 / 140 * mb + added
+        mbar = beam.equivalent_mass(m.mass, mb) + added
         c_sound = math.sqrt(f.youngs_modulus / f.density)
         tau_m = 1 / (r.n_magnets * d.frequency)
         rm = r.magnet_radius if r.magnet_radius is not None else r.diameter / 2 + m.thickness / 2
         band = c.band if c.band is not None else f.thickness / 10
         tv = t.virtual_thickness if t.virtual_thickness is not None else (f.thickness + b.cross_section_diameter) / 2
         area = f.width * f.thickness
-        f1 = 1.8751040687**2 / (2 * math.pi) * math.sqrt(f.youngs_modulus * I / (f.density * area * f.length**4))
+        f1 = beam.BETA1**2 / (2 * math.pi) * math.sqrt(f.youngs_modulus * I / (f.density * area * f.length**4))
         if m.orientation == "repulsive":
             signs, s0 = (1,) * r.n_magnets, 1
         elif m.orientation == "attractive":
@@ -272,13 +274,13 @@ class Design:
             signs, s0 = tuple(m.orientation), 1
         return Derived(
             magnet_position=lam, beam_mass=mb, equivalent_mass=mbar, added_mass=added, second_moment=I,
-            stiffness=kb, sound_speed=c_sound, tau_p=f.length / c_sound, tau_m=tau_m, omega=2 * math.pi * d.frequency,
+            stiffness=kb, sound_speed=c_sound, tau_p=beam.beam_time(f.length, f.youngs_modulus, f.density), tau_m=tau_m, omega=2 * math.pi * d.frequency,
             magnet_radius=rm, rest_position=rm + r.closest_distance, contact_band=band,
             penetration_tolerance=c.penetration_tolerance if c.penetration_tolerance is not None else band / 10,
             beat_threshold=c.beat_threshold if c.beat_threshold is not None else 2 * band,
-            virtual_thickness=tv, virtual_mass=fl.density * f.width * tv,
-            fluid_coefficient=fl.drag_coefficient * fl.density * f.length * f.width,
-            reynolds=f.width * fl.reference_stroke / (fl.kinematic_viscosity * tau_m / 2),
+            virtual_thickness=tv, virtual_mass=thrust.virtual_mass(fl.density, f.width, tv),
+            fluid_coefficient=fluid.fluid_coefficient(fl.drag_coefficient, fl.density, f.length, f.width),
+            reynolds=fluid.reynolds_estimate(f.width, fl.reference_stroke, tau_m / 2, fl.kinematic_viscosity),
             natural_frequency=math.sqrt(kb / mbar) / (2 * math.pi), first_mode_frequency=f1,
             flap_dipole_moment=m.flap_dipole_moment if m.flap_dipole_moment is not None else m.dipole_moment,
             rotor_signs=signs, flap_sign=s0,

@@ -308,17 +308,6 @@ def steady_window(p, rtol, atol, tau, n, cycle, avg, spp, max_cycle, contact, h,
 
 
 @njit(cache=True, nogil=True)
-def window_times(t0, t1, k, tau, spp):
-    """Sample times of the window [t0, t1] (as analysis.steady.run_periodic builds them)."""
-    ns = k * spp
-    st = np.empty(ns + 1)
-    for i in range(ns + 1):
-        st[i] = t0 + i * (tau / spp)
-    st[ns] = t1
-    return st
-
-
-@njit(cache=True, nogil=True)
 def contact_rule(p0, rtol, atol, tau, max_periods, tol, max_cycle, c0, prec, ev, res, stiff=False):
     """Port of analysis.contact_rule.choose_contact_damping (march, early stop at penetration).
 

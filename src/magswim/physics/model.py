@@ -27,7 +27,8 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ._jit import kernel
-from .beam import tip_displacement, tip_slope
+from .beam import elastic_force, tip_displacement, tip_slope
+from .contact import contact_indicator
 from .fluid import fluid_force
 from .magnets import rotor_sum
 from .power import absorbed_power
@@ -87,7 +88,7 @@ def rhs(t, y, p, contact, h, out):
     z = y[0]
     zd = y[1]
     fm, tp, tc, _u = magnetic(z, t, p)
-    fe = p[P_KB] * (z - p[P_Z0])
+    fe = elastic_force(z, p[P_Z0], p[P_KB])
     ff = fluid_force(zd, p[P_CF])
     fc = -contact * p[P_CC] * zd
     omega = p[P_OMEGA]
@@ -202,12 +203,12 @@ def outputs(t, z, zd, p, out):
     fm, tp, tc, u = magnetic(z, t, p)
     z0 = p[P_Z0]
     lam = p[P_LAM]
-    chi = 1.0 if (zd < 0.0 and abs(z - z0) < p[P_BAND]) else 0.0
+    chi = contact_indicator(z, zd, z0, p[P_BAND])
     d = z - z0
     tipv = tip_displacement(zd, lam, p[P_LEN])
     slope = tip_slope(d, lam)
     out[0] = fm
-    out[1] = p[P_KB] * d
+    out[1] = elastic_force(z, z0, p[P_KB])
     out[2] = fluid_force(zd, p[P_CF])
     out[3] = -chi * p[P_CC] * zd
     out[4] = tp
