@@ -600,9 +600,13 @@ def solve_design(p_in, q, ev, sc, stats):
 def solve_batch(P, Q, ev_cap, SC, STATS):
     """solve_design for every row of P (parameters, padded) and Q (settings), in parallel."""
     nd = P.shape[0]
-    for i in prange(nd):
+    # one event buffer per block of designs, not per design: a large allocation per design
+    # (mmap/munmap and page faults) serialises the threads
+    nblock = min(nd, max(64, nd // 16))
+    for b in prange(nblock):
         ev = np.empty((ev_cap, 4))
-        solve_design(P[i], Q[i], ev, SC[i], STATS[i])
+        for i in range(b * nd // nblock, (b + 1) * nd // nblock):
+            solve_design(P[i], Q[i], ev, SC[i], STATS[i])
 
 
 @njit(cache=True, nogil=True)
