@@ -38,6 +38,8 @@ SUMMARY = [
     ("absorbed energy / revolution, one flap", "energy_per_revolution_per_flap_J", "mJ", 1e3),
     ("absorbed energy / revolution, robot", "energy_per_revolution_robot_J", "mJ", 1e3),
     ("mean absorbed power, one flap", "mean_absorbed_power_per_flap_W", "mW", 1e3),
+    ("absorbed energy / revolution, flap frozen", "energy_per_revolution_frozen_per_flap_J", "mJ", 1e3),
+    ("absorbed energy / revolution, robot, flaps frozen", "energy_per_revolution_frozen_robot_J", "mJ", 1e3),
     ("peak MR torque, flap frozen (Fig. 7)", "peak_torque_frozen_Nm", "mN m", 1e3),
     ("peak MR torque, flap moving (Fig. 8)", "peak_torque_moving_Nm", "mN m", 1e3),
     ("peak torque with dipole couples", "peak_torque_complete_Nm", "mN m", 1e3),

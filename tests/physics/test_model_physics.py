@@ -134,3 +134,24 @@ def test_attractive_orientation_reverses_the_force(prototype):
     z = p_rep[model.P_Z0]
     for t in (0.0, 0.01, 0.02):
         assert model.magnetic(z, t, p_att)[0] == pytest.approx(-model.magnetic(z, t, p_rep)[0], rel=1e-12)
+
+
+def test_frozen_robot_energy(prototype):
+    """Four flaps in phase with four rotor magnets: the robot absorbs exactly 4x one flap. Out of
+    phase (N_m = 2 with 4 flaps), the Heaviside of the summed torque absorbs less than the sum of
+    the flaps' parts, and the summed torque of a conservative frozen system averages to zero."""
+    from magswim.analysis.outputs import frozen_outputs
+
+    p = model.pack_parameters(prototype, 1.0, 0.0)
+    e_flap = frozen_outputs(p)[3]
+    assert model.frozen_robot_energy(p, 4, e_flap) == 4 * e_flap
+    d2 = prototype.with_changes({"rotor.n_magnets": 2})
+    p2 = model.pack_parameters(d2, 1.0, 0.0)
+    e2 = frozen_outputs(p2)[3]
+    e_robot = model.frozen_robot_energy(p2, 4, e2)
+    assert 0 < e_robot < 4 * e2
+    n = 4000
+    phi = (np.arange(n) + 0.5) * 2 * math.pi / n
+    tot = sum(model.frozen_torque_series(phi - 2 * math.pi * j / 4, p2)[:, 1] for j in range(4))
+    assert abs(tot.mean()) < 1e-9 * np.abs(tot).max()
+    assert e_robot == pytest.approx(np.maximum(-tot, 0).sum() * 2 * math.pi / n, rel=1e-4)

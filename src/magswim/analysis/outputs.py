@@ -47,6 +47,7 @@ SCALARS = {
     "tau_m_s": ("s", "flapping period 1/(N_m f)"),
     "tau_p_s": ("s", "beam time l/sqrt(E/rho)"),
     "reynolds_estimate": ("1", "the paper's Reynolds estimate"),
+    "energy_per_revolution_frozen_robot_J": ("J", "absorbed energy per revolution, every flap frozen, Heaviside on the summed torque"),
 }
 
 
@@ -134,6 +135,7 @@ def compute_outputs(design, run: PeriodicRun, contact_damping: float):
         "tau_m_s": d.tau_m,
         "tau_p_s": d.tau_p,
         "reynolds_estimate": d.reynolds,
+        "energy_per_revolution_frozen_robot_J": float(m.frozen_robot_energy(p, design.body.n_flaps, e_frozen)),
     }
     units = {
         "z": "m", "zdot": "m/s", "F_m": "N", "F_e": "N", "F_f": "N", "F_c": "N", "T_paper": "N*m", "T_complete": "N*m",

@@ -409,7 +409,7 @@ def _interp_periodic(x, xp, fp, period):
 # per-design settings row q (float64)
 Q_F, Q_NF, Q_MV, Q_BEAT, Q_TAU, Q_TAUP, Q_RE, Q_C0, Q_PREC, Q_AUTO, Q_CC, Q_MAXP, Q_STOL, Q_MAXC, Q_AVG, Q_SPP, Q_RTOL, Q_SHOOT, Q_STIFF = range(19)
 N_Q = 19
-N_SC = 30  # len(analysis.outputs.SCALARS), same order
+N_SC = 31  # len(analysis.outputs.SCALARS), same order
 # design status codes of the batch
 DS_OK, DS_NOT_PERIODIC, DS_PENETRATED, DS_STOPPED, DS_FAILED, DS_NO_CC, DS_EVENTS = range(7)
 
@@ -592,6 +592,7 @@ def solve_design(p_in, q, ev, sc, stats):
     sc[27] = tau
     sc[28] = q[Q_TAUP]
     sc[29] = q[Q_RE]
+    sc[30] = m.frozen_robot_energy(p, nfl, e_fr)
     stats[0] = code
     return code
 

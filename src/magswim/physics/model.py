@@ -357,6 +357,32 @@ def frozen_summary(p):
     return energy * reps, peak, peak * p[P_OMEGA]
 
 
+@kernel
+def frozen_robot_energy(p, n_flaps, e_flap):
+    """Absorbed energy per revolution [J] of the robot with every flap frozen at z0: flap j sits at
+    angle 2 pi j / n_flaps, so it sees the rotor turned back by that angle; the Heaviside of
+    eq. (12) acts on the summed torque. Exact (n_flaps e_flap) when the flaps' torques are in phase
+    (equal rotor signs and n_flaps dividing N_m); otherwise a midpoint rule on 7200 N_m points."""
+    nm = int(p[P_NM])
+    same = True
+    for k in range(1, nm):
+        if p[N_SCALAR + k] != p[N_SCALAR]:
+            same = False
+    if same and nm % n_flaps == 0:
+        return n_flaps * e_flap
+    n = 7200 * nm
+    h = 2.0 * math.pi / n
+    e = 0.0
+    for i in range(n):
+        phi = (i + 0.5) * h
+        tot = 0.0
+        for j in range(n_flaps):
+            tot += _frozen_tp(phi - 2.0 * math.pi * j / n_flaps, p)
+        if tot < 0.0:
+            e -= tot
+    return e * h
+
+
 def auto_initial_phase(p: np.ndarray) -> float:
     """Rotor angle phi_0 (of magnet 0) at which F_m(z0) turns from attraction to repulsion
     as that magnet approaches the flap; -pi/N_m (mid-way) when F_m(z0) never changes sign."""
