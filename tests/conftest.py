@@ -1,8 +1,15 @@
 """Shared fixtures. Hypothesis strategies live in tests/strategies.py."""
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+# CI runs the same examples every time (reproducible verdicts); local runs explore new ones.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 import magswim
 

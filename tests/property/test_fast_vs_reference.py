@@ -81,6 +81,20 @@ def test_compiled_batch_equals_python_driven_fast_path(design):
         b = float(r.scalars[k]) if k in r.scalars else np.nan
         assert (np.isnan(a) and np.isnan(b)) or abs(a - b) <= 1e-12 * max(abs(b), 1e-300) + 1e-300, k
     if r.ok:
-        # energy balance over the steady window: magnetic work = fluid + contact dissipation
+        # energy balance over the averaging window: magnetic work - (fluid + contact dissipation)
+        # = change of the flap's kinetic + elastic energy between the window's ends (zero on an
+        # exact cycle; the cycle repeats only to solver.steady_tolerance, which matters for
+        # weakly damped designs storing much more energy than they dissipate per period)
+        ts = r.timeseries
+        der = d.derived
+        z, zd = ts["z"].values, ts["zdot"].values
+        t = ts["time"].values
+        e_mech = lambda i: 0.5 * der.equivalent_mass * zd[i] ** 2 + 0.5 * der.stiffness * (z[i] - der.rest_position) ** 2
+        per_rev = 1.0 / d.drive.frequency / (t[-1] - t[0])
         w = r.magnetic_work_per_revolution_J
-        assert abs(w - r.flap_dissipation_per_revolution_J) <= 1e-5 * max(abs(w), 1e-12)
+        gap = w - r.flap_dissipation_per_revolution_J
+        # the running integrals carry atol = rtol * k_b z0^2 per step (engine.base.state_scales):
+        # allow that absolute error over the window's steps, for designs whose work is tiny
+        atol_energy = d.solver.rtol * der.stiffness * der.rest_position**2
+        bound = 1e-6 * abs(w) + r.solver["nsteps"] * atol_energy * per_rev
+        assert abs(gap - (e_mech(-1) - e_mech(0)) * per_rev) <= bound
