@@ -527,7 +527,12 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             have_q = False
             # ---- events
             for k in range(nw):
-                g_new[k] = m.event_value(kinds[k], t, y, p)
+                if kinds[k] == m.EV_TORQUE and not use_etd and p[m.P_OMEGA] > 0.0:
+                    # the torque at the step end is in the FSAL derivative: f[8] = -T_paper omega
+                    # (same sign, so the same events; the root itself is found on event_value)
+                    g_new[k] = -f[8] / p[m.P_OMEGA]
+                else:
+                    g_new[k] = m.event_value(kinds[k], t, y, p)
             na = 0
             for k in range(nw):
                 up = g[k] <= 0 and g_new[k] >= 0
