@@ -45,7 +45,6 @@ class PeriodicRun:
     zmin_win: float
     zmax_win: float
     stats: EngineStats = field(default_factory=EngineStats)
-    boundary_states: list = field(default_factory=list)  # full state after each march period (reference driver)
 
 
 def _steady_cycle(states, ranges, tol, max_cycle):
@@ -104,7 +103,7 @@ def run_periodic(design, engine: Engine, p: np.ndarray, stop_on_penetration: boo
             status = "stopped" if adv.status == "ok" else adv.status
             message = adv.message or "stopped at the first penetration beyond the tolerance"
             return PeriodicRun(p, status, message, n, 0, False, tau, adv.t, adv.t, adv.y, adv.y, np.zeros(0),
-                               np.zeros((0, 2)), events, zmin_run, zmax_run, adv.zmin, adv.zmax, stats, full_states)
+                               np.zeros((0, 2)), events, zmin_run, zmax_run, adv.zmin, adv.zmax, stats)
         y, contact, h = adv.y, adv.contact, adv.h
         states.append(((y[0], y[1]), (contact, h)))
         full_states.append(y.copy())
@@ -121,7 +120,7 @@ def run_periodic(design, engine: Engine, p: np.ndarray, stop_on_penetration: boo
         cycle = min(sol.max_cycle, n)
     if not with_window:
         return PeriodicRun(p, status, message, n, cycle, steady, tau, n * tau, n * tau, y, y, np.zeros(0),
-                           np.zeros((0, 2)), events, zmin_run, zmax_run, zmin_run, zmax_run, stats, full_states)
+                           np.zeros((0, 2)), events, zmin_run, zmax_run, zmin_run, zmax_run, stats)
     # the window: the last `cycle` periods (already sampled), then more cycles if asked for
     t0 = (n - cycle) * tau
     y_start = full_states[n - cycle]
@@ -147,7 +146,7 @@ def run_periodic(design, engine: Engine, p: np.ndarray, stop_on_penetration: boo
     sample_t = np.concatenate(t_parts + [np.array([t1])])
     sample_zzd = np.concatenate(s_parts + [y_end[None, :2]])
     return PeriodicRun(p, status, message, n, cycle, steady, tau, t0, t1, y_start.copy(), y_end.copy(), sample_t,
-                       sample_zzd, events, zmin_run, zmax_run, zmin_win, zmax_win, stats, full_states)
+                       sample_zzd, events, zmin_run, zmax_run, zmin_win, zmax_win, stats)
 
 
 def period_times(j: int, tau: float, spp: int) -> np.ndarray:

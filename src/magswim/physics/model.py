@@ -28,7 +28,7 @@ from scipy.optimize import brentq
 
 from ._jit import kernel
 from .beam import elastic_force, tip_displacement, tip_slope
-from .contact import contact_indicator
+from .contact import contact_force, contact_indicator
 from .fluid import fluid_force
 from .magnets import rotor_sum
 from .power import absorbed_power
@@ -210,7 +210,7 @@ def outputs(t, z, zd, p, out):
     out[0] = fm
     out[1] = elastic_force(z, z0, p[P_KB])
     out[2] = fluid_force(zd, p[P_CF])
-    out[3] = -chi * p[P_CC] * zd
+    out[3] = contact_force(z, zd, z0, p[P_BAND], p[P_CC])
     out[4] = tp
     out[5] = tc
     out[6] = u

@@ -7,8 +7,6 @@ and cannot recover the power returned when T > 0).
 
 from __future__ import annotations
 
-import numpy as np
-
 from ._jit import kernel
 
 
@@ -17,9 +15,3 @@ def absorbed_power(torque, omega):
     """P_abs = max(-T omega, 0) [W] for rotor torque T [N m] and speed omega [rad/s]."""
     p = -torque * omega
     return p if p > 0.0 else 0.0
-
-
-def absorbed_energy(torque, omega, dt):
-    """Energy [J] absorbed over uniformly sampled torque ``torque`` (spacing ``dt`` s, periodic)."""
-    p = np.maximum(-np.asarray(torque) * omega, 0.0)
-    return float(np.sum(p) * dt)

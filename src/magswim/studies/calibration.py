@@ -275,9 +275,20 @@ def read_force_table(path, *, distance_unit: str | None = None, force_unit: str 
     return ForceTable(_frozen_array(dist), _frozen_array(force), str(path), d_unit, f_unit, tuple(comments))
 
 
+class _WritesDesign:
+    """Calibrations that set design fields: ``design_changes()`` and ``note()`` say what and why."""
+
+    def write_to_design(self, path):
+        """Set the calibrated fields (``design_changes()``) in the design file ``path``, keeping its
+        comments and recording ``note()`` beside each value; returns the new Design."""
+        from ..design import update_design_file
+
+        return update_design_file(path, self.design_changes(), note=self.note())
+
+
 # ======================================================================== dipole intensity m~
 @dataclass(frozen=True)
-class DipoleFit:
+class DipoleFit(_WritesDesign):
     """The fit of eq. (11), F = 6 (mu0/4pi) m~^2 / delta^4, to repulsion data (SI).
 
     ``moment`` is m~ [A m^2] with its ``confidence`` interval ``interval``;
@@ -364,11 +375,6 @@ class DipoleFit:
                 f"{self.n_points} points, delta >= {self.min_distance * 1e3:g} mm, "
                 f"{int(round(self.confidence * 100))}% CI [{lo:.4g}, {hi:.4g}] A*m^2")
 
-    def write_to_design(self, path):
-        """Set ``magnets.dipole_moment`` in the design file ``path`` (comments kept); returns the new Design."""
-        from ..design import update_design_file
-
-        return update_design_file(path, self.design_changes(), note=self.note())
 
 
 def _check_array(x, name: str) -> np.ndarray:
@@ -484,7 +490,7 @@ def fit_force_table(table: ForceTable, **kwargs) -> DipoleFit:
 
 # ======================================================================== fluid coefficient C_d
 @dataclass(frozen=True)
-class DragCalibration:
+class DragCalibration(_WritesDesign):
     """C_d such that the model's regime amplitude at ``frequency`` equals the measured one (SI)."""
 
     drag_coefficient: float  # C_d, -
@@ -546,11 +552,6 @@ class DragCalibration:
         return (f"calibrated {_today()} by magswim: measured {self.measured} amplitude "
                 f"{self.measured_amplitude * 1e3:.4g} mm at {self.frequency:g} Hz, dA/dC_d = {self.sensitivity * 1e3:.3g} mm")
 
-    def write_to_design(self, path):
-        """Set ``fluid.drag_coefficient`` in the design file ``path`` (comments kept); returns the new Design."""
-        from ..design import update_design_file
-
-        return update_design_file(path, self.design_changes(), note=self.note())
 
 
 def calibrate_drag(design, frequency, amplitude, *, measured: str = "magnet", bracket=(0.05, 3.0),
@@ -821,7 +822,7 @@ def stiffness_check(design, measured_deflection, separation=None, *, model: str 
 
 # ======================================================================== body drag coefficient
 @dataclass(frozen=True)
-class BodyDragCalibration:
+class BodyDragCalibration(_WritesDesign):
     """Body drag coefficient from a measured steady swimming speed (beyond the paper; SI).
 
     Steady swimming: total model thrust T = 1/2 rho_f C_D A v^2, with A the
@@ -862,11 +863,6 @@ class BodyDragCalibration:
         return (f"calibrated {_today()} by magswim: speed {self.speed * 1e3:.4g} mm/s at {self.frequency:g} Hz, "
                 f"model thrust {self.thrust * 1e3:.4g} mN, A = body.width^2")
 
-    def write_to_design(self, path):
-        """Set ``body.drag_coefficient`` in the design file ``path`` (comments kept); returns the new Design."""
-        from ..design import update_design_file
-
-        return update_design_file(path, self.design_changes(), note=self.note())
 
 
 def body_drag_from_speed(design, frequency, speed, *, thrust=None, engine: str | None = None,
