@@ -8,7 +8,7 @@ from .analysis.contact_rule import choose_contact_damping
 from .analysis.outputs import compute_outputs
 from .analysis.steady import run_periodic
 from .design import Design
-from .engine import get_engine
+from .engine import engine_for
 from .physics import model as m
 from .result import SimulationResult
 
@@ -44,7 +44,7 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
     if changes:
         design = design.with_changes(changes)
     t_start = time.perf_counter()
-    eng = get_engine(design.solver.engine, design.solver.rtol)
+    eng = engine_for(design)
     phase0 = initial_phase(design)
     cc, rule = resolve_contact(design, eng, phase0)
     p = m.pack_parameters(design, cc, phase0)

@@ -10,7 +10,7 @@ from magswim.analysis.contact_rule import choose_contact_damping
 from magswim.analysis.outputs import compute_outputs, frozen_outputs
 from magswim.analysis.steady import count_beats, run_periodic
 from magswim.api import initial_phase
-from magswim.engine import FastEngine, ReferenceEngine, _dp45, _periodic, get_engine
+from magswim.engine import FastEngine, ReferenceEngine, _dp45, _periodic, _radau, get_engine
 from magswim.engine.base import state_scales
 from magswim.physics import model as m
 
@@ -41,7 +41,7 @@ def test_same_step_sequence_as_scipy(prototype):
     """Mirroring scipy's RK45 step for step: identical numbers of steps and evaluations."""
     d = prototype
     p = _params(d, CC)
-    rf = run_periodic(d, FastEngine(1e-8, shooting=False), p)
+    rf = run_periodic(d, FastEngine(1e-8, shooting=False, stiff=False), p)
     rr = run_periodic(d, ReferenceEngine(1e-8), p)
     assert rf.periods == rr.periods and rf.cycle == rr.cycle
     assert rf.stats.nsteps == rr.stats.nsteps
@@ -172,10 +172,11 @@ def test_events_match_a_much_finer_reference(prototype):
         assert abs(a[2] - b[2]) < 5e-5 * p[m.P_Z0]  # rtol 1e-5 on z
 
 
-def test_compiled_contact_rule_equals_python_rule(prototype):
+@pytest.mark.parametrize("stiff", [False, True])
+def test_compiled_contact_rule_equals_python_rule(prototype, stiff):
     d = prototype
     ph = initial_phase(d)
-    py_fast = choose_contact_damping(d, FastEngine(d.solver.rtol), ph)
+    py_fast = choose_contact_damping(d, FastEngine(d.solver.rtol, stiff=stiff), ph)
     py_ref = choose_contact_damping(d, ReferenceEngine(d.solver.rtol), ph)
     p = m.pack_parameters(d, 0.0, ph)
     atol = d.solver.rtol * state_scales(p)
@@ -186,7 +187,7 @@ def test_compiled_contact_rule_equals_python_rule(prototype):
     ev = np.empty((16384, 4))
     s = d.solver
     rc = _periodic.contact_rule(p, s.rtol, atol, d.derived.tau_m, s.max_periods, s.steady_tolerance, s.max_cycle,
-                                q[_periodic.Q_C0], q[_periodic.Q_PREC], ev, res)
+                                q[_periodic.Q_C0], q[_periodic.Q_PREC], ev, res, stiff)
     assert rc == 0
     assert res[0] == pytest.approx(py_fast.damping, rel=1e-12)
     assert int(res[2]) == py_fast.solves == py_ref.solves
@@ -251,20 +252,37 @@ def test_engine_registry_and_errors():
         magswim.Design().with_changes({"solver.engine": "turbo"})
 
 
-def test_exponential_contact_scheme_is_fourth_order(prototype):
-    """The contact-phase ETDRK4 step (exact in the damper term) on the damped oscillator."""
+def test_radau_stepper_is_fifth_order(prototype):
+    """The resting-contact stepper (Radau IIA, 3 stages) on the damped oscillator with a known solution."""
     p, y0, z = _linear_oscillator(prototype, 0.02)
     T = 0.05
     errs = []
-    for n in (20, 40, 80):
-        y = _dp45.etd_fixed_steps(p, y0, 1, 0, 0.0, T, n)
+    for n in (10, 20, 40):
+        y = _radau.fixed_steps(p, y0, 1, 0, 0.0, T, n)
         errs.append(abs(y[0] - p[m.P_Z0] - z(T)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert np.all(np.abs(orders - 4.0) < 0.4), orders
+    assert np.all(np.abs(orders - 5.0) < 0.5), orders
 
 
-def test_exponential_scheme_is_exact_for_the_pure_damper(prototype):
-    """k_b = 0, no forces: m z'' = -C_c z' has z = z0 + v0 (1 - exp(-c t))/c; one huge step is exact."""
+def test_radau_tableau_is_radau_iia():
+    """C, A of the transformed Newton iteration are the Radau IIA(5) collocation tableau."""
+    c, A, b = _radau.tableau()
+    s6 = math.sqrt(6.0)
+    np.testing.assert_allclose(c, [(4 - s6) / 10, (4 + s6) / 10, 1.0], rtol=1e-15)
+    np.testing.assert_allclose(A.sum(axis=1), c, rtol=1e-14)  # row sums
+    for k in range(1, 6):  # quadrature b exact for polynomials of degree < 2s - 1 = 5
+        assert b @ c ** (k - 1) == pytest.approx(1.0 / k, rel=1e-13)
+    for k in range(1, 4):  # stage order 3: A c^(k-1) = c^k / k
+        np.testing.assert_allclose(A @ c ** (k - 1), c**k / k, rtol=1e-13)
+
+
+def test_radau_is_stable_for_the_pure_damper_at_huge_steps(prototype):
+    """k_b = 0, no forces, m z'' = -C_c z': one step with c h = 200 (60 times DP5's stability limit)
+    gives z' = R(-c h) v0 with R the Radau IIA stability function (|R| ~ 3/(c h)): stable and
+    damped, the travel right to O(1/(c h)). The transient itself is not resolved by such a step
+    (the running integral of C_c z'^2 from the stage values is then far from the kinetic
+    energy), which is why the engine steps the impact transient with Dormand-Prince and only
+    the resting phase with Radau, both under error control that includes the integrals."""
     p = m.pack_parameters(prototype, 4.0, 0.0)
     p[m.P_MROT] = 0.0
     p[m.P_CF] = 0.0
@@ -273,23 +291,49 @@ def test_exponential_scheme_is_exact_for_the_pure_damper(prototype):
     y0 = np.zeros(m.N_STATE)
     y0[0] = p[m.P_Z0]
     y0[1] = -0.3
-    T = 0.01  # c T ~ 200
-    y = _dp45.etd_fixed_steps(p, y0, 1, 0, 0.0, T, 1)
-    assert y[0] - p[m.P_Z0] == pytest.approx(-0.3 * (1 - math.exp(-c * T)) / c, rel=1e-12)
-    assert y[1] == pytest.approx(-0.3 * math.exp(-c * T), rel=1e-9, abs=1e-300)
+    x = -200.0
+    T = -x / c
+    y = _radau.fixed_steps(p, y0, 1, 0, 0.0, T, 1)
+    R = (1 + 2 * x / 5 + x**2 / 20) / (1 - 3 * x / 5 + 3 * x**2 / 20 - x**3 / 60)
+    assert y[1] == pytest.approx(-0.3 * R, rel=1e-8)
+    assert abs(y[1]) < 0.02 * 0.3
+    travel = -0.3 / c
+    assert abs((y[0] - p[m.P_Z0]) - travel) < 5 / 200 * abs(travel)
+
+
+def test_hermite_dense_output_is_sixth_order_in_z(prototype):
+    """Radau steps' dense output: quintic Hermite of z through (z, z', z'') at both ends."""
+    p, y0, z = _linear_oscillator(prototype, 0.02)
+    zd = lambda t, e=1e-9: (z(t + e) - z(t - e)) / (2 * e)
+    errs, errs_v = [], []
+    out = np.empty(2)
+    for hh in (4e-3, 2e-3, 1e-3):
+        ya, yb = y0.copy(), y0.copy()
+        yb[0] = p[m.P_Z0] + z(hh)
+        yb[1] = zd(hh)
+        fa, fb = np.empty(m.N_STATE), np.empty(m.N_STATE)
+        m.rhs(0.0, ya, p, 1, 0, fa)
+        m.rhs(hh, yb, p, 1, 0, fb)
+        _radau.hermite(0.37 * hh, 0.0, hh, ya, fa, yb, fb, out)
+        errs.append(abs(out[0] - p[m.P_Z0] - z(0.37 * hh)))
+        errs_v.append(abs(out[1] - zd(0.37 * hh)))
+    assert np.all(np.log2(np.array(errs[:-1]) / np.array(errs[1:])) > 5.5), errs
+    assert np.all(np.log2(np.array(errs_v[:-1]) / np.array(errs_v[1:])) > 4.5), errs_v
 
 
 @pytest.mark.parametrize("cc", [4.22, 15.0, 50.0])
-def test_stiff_option_agrees_with_reference(prototype, cc):
-    """Opt-in exponential contact steps: another step sequence, same key answers (1e-6)."""
+def test_radau_contact_phase_agrees_with_reference(prototype, cc):
+    """The default fast engine (Radau IIA once the impact transient has decayed): another step
+    sequence, the same answers as scipy's RK45 to 1e-6, with far fewer steps when C_c is large."""
     d = prototype.with_changes({"contact.damping": cc})
     p = _params(d, cc)
     rs = run_periodic(d, FastEngine(1e-8, shooting=False, stiff=True), p)
     rr = run_periodic(d, ReferenceEngine(1e-8), p)
     assert rs.status == rr.status == "ok"
+    assert rs.periods == rr.periods and rs.cycle == rr.cycle
     a, _ = compute_outputs(d, rs, cc)
     b, _ = compute_outputs(d, rr, cc)
-    for k in KEYS:
+    for k in KEYS + ("contact_dissipation_per_revolution_J", "magnetic_work_per_revolution_J",
+                     "flap_dissipation_per_revolution_J", "amplitude_m", "max_penetration_m"):
         assert _rel(a[k], b[k]) < 1e-6, k
-    if cc >= 15.0:
-        assert rs.stats.nsteps < rr.stats.nsteps / 3
+    assert rs.stats.nsteps < (0.6 if cc < 10 else 0.35 if cc < 30 else 0.2) * rr.stats.nsteps

@@ -28,7 +28,7 @@ def _rel(a, b):
     return abs(a - b) / max(abs(b), 1e-30)
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=SLOW, derandomize=True)
+@settings(max_examples=240, deadline=None, suppress_health_check=SLOW, derandomize=True)
 @given(valid_designs(), st.floats(min_value=0.5, max_value=30.0))
 def test_fast_agrees_with_reference_fixed_cc(design, cc):
     d = design.with_changes({"contact.damping": cc})

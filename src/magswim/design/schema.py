@@ -125,7 +125,8 @@ class Solver(Section):
     """Integration and steady-state settings."""
 
     _name = "solver"
-    engine: str = spec_field("fast", kind="choice", choices=("fast", "reference"), doc="integration engine: 'fast' (compiled Dormand-Prince 5(4), the reference's algorithm step for step, with shooting for the steady state) or 'reference' (scipy solve_ivp RK45)", source="paper: Dormand-Prince RK45")
+    engine: str = spec_field("fast", kind="choice", choices=("fast", "reference"), doc="integration engine: 'fast' (compiled Dormand-Prince 5(4) with scipy's error control and event location, a stiff stepper while the flap rests on the wall, shooting for the steady state) or 'reference' (scipy solve_ivp RK45)", source="paper: Dormand-Prince RK45")
+    contact_stepper: str = spec_field("radau", kind="choice", choices=("radau", "dopri5"), doc="fast engine, resting part of each wall contact (after the impact transient): 'radau' (Radau IIA order 5, stable at any C_c) or 'dopri5' (Dormand-Prince throughout: scipy's RK45 step for step)", source="assumption")
     rtol: float = spec_field(1e-8, unit="", lo=0.0, hi=0.1, doc="relative tolerance", source="assumption")
     steady_tolerance: float = spec_field(1e-6, unit="", lo=0.0, hi=0.5, doc="periodic steady state: state after a cycle repeats to this fraction of its range", source="assumption")
     max_periods: int = spec_field(400, kind="int", lo=2, lo_open=False, hi=100000, doc="most flapping periods tau_m integrated while looking for the steady state", source="assumption")

@@ -9,14 +9,24 @@ from .reference import ReferenceEngine
 ENGINES = {"fast": FastEngine, "reference": ReferenceEngine}
 
 
-def get_engine(name: str, rtol: float) -> Engine:
+def get_engine(name: str, rtol: float, **options) -> Engine:
+    """The engine ``name`` with relative tolerance ``rtol``; ``options`` go to the fast engine
+    (``stiff``, ``shooting``) and are ignored by the reference."""
     from ..errors import DesignError
 
     try:
         cls = ENGINES[name]
     except KeyError:
         raise DesignError("solver.engine", name, "one of " + ", ".join(repr(k) for k in ENGINES)) from None
+    if cls is FastEngine:
+        return cls(rtol, **options)
     return cls(rtol)
 
 
-__all__ = ["Advance", "Engine", "EngineStats", "ReferenceEngine", "FastEngine", "ENGINES", "get_engine"]
+def engine_for(design) -> Engine:
+    """The engine a design's solver section asks for."""
+    sol = design.solver
+    return get_engine(sol.engine, sol.rtol, stiff=sol.contact_stepper == "radau")
+
+
+__all__ = ["Advance", "Engine", "EngineStats", "ReferenceEngine", "FastEngine", "ENGINES", "get_engine", "engine_for"]

@@ -22,6 +22,7 @@ import numpy as np
 from numba import njit
 
 from ..physics import model as m
+from . import _radau
 
 EPS = float(np.finfo(float).eps)
 SAFETY = 0.9
@@ -217,90 +218,6 @@ def rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol):
         s2 += q * q
     return math.sqrt(s2 / n)
 
-# ------------------------------------------------------------------ contact phase: exponential RK
-@njit(cache=True, nogil=True)
-def _phis(x, out):
-    """phi_0..phi_5 of x (phi_0 = e^x, phi_{k+1}(x) = (phi_k(x) - 1/k!)/x), by series for |x| < 1."""
-    if abs(x) < 1.0:
-        fact = 1.0
-        for k in range(6):
-            if k > 0:
-                fact *= k
-            term = 1.0 / fact
-            s = term
-            for j in range(1, 20):
-                term *= x / (j + k)
-                s += term
-            out[k] = s
-    else:
-        out[0] = math.exp(x)
-        fact = 1.0
-        for k in range(5):
-            if k > 0:
-                fact *= k
-            out[k + 1] = (out[k] - 1.0 / fact) / x
-
-
-@njit(cache=True, nogil=True)
-def _nonlin(t, y, p, contact, h, c, out):
-    """N = f - L y with L the linear part of the contact phase: z' = v exactly, v' = -c v + N_1."""
-    m.rhs(t, y, p, contact, h, out)
-    out[0] -= y[1]
-    out[1] += c * y[1]
-
-
-@njit(cache=True, nogil=True)
-def _phi_vec(s, ph, k, Nv, w, out):
-    """out += w * s * Phi_k(sL) N, with ph = phi_0..5(-c s); L = [[0, 1], [0, -c]] on (z, v), 0 elsewhere."""
-    fk = 1.0
-    for j in range(2, k + 1):
-        fk *= j
-    out[0] += w * s * (Nv[0] / fk + s * ph[k + 1] * Nv[1])
-    out[1] += w * s * ph[k] * Nv[1]
-    for i in range(2, Nv.shape[0]):
-        out[i] += w * s * Nv[i] / fk
-
-
-@njit(cache=True, nogil=True)
-def _exp_vec(s, ph, y, out):
-    """out = E(s) y = exp(sL) y."""
-    out[0] = y[0] + s * ph[1] * y[1]
-    out[1] = ph[0] * y[1]
-    for i in range(2, y.shape[0]):
-        out[i] = y[i]
-
-
-@njit(cache=True, nogil=True)
-def etd4_step(t, y, Nu, hh, p, contact, h, c, ph1, ph2, out, Na, Nb, Nc, a, b, cc, tmp):
-    """One Cox-Matthews ETDRK4 step for the contact phase (exact in the linear damper and z' = v;
-    classical RK4 weights for the running integrals). Nu = N(t, y) given; ph1, ph2 = phi_0..5 at
-    -c hh and -c hh/2; 3 evaluations."""
-    s2 = hh / 2
-    _exp_vec(s2, ph2, y, a)
-    _phi_vec(s2, ph2, 1, Nu, 1.0, a)
-    _nonlin(t + s2, a, p, contact, h, c, Na)
-    _exp_vec(s2, ph2, y, b)
-    _phi_vec(s2, ph2, 1, Na, 1.0, b)
-    _nonlin(t + s2, b, p, contact, h, c, Nb)
-    for i in range(y.shape[0]):
-        tmp[i] = 2 * Nb[i] - Nu[i]
-    _exp_vec(s2, ph2, a, cc)
-    _phi_vec(s2, ph2, 1, tmp, 1.0, cc)
-    _nonlin(t + hh, cc, p, contact, h, c, Nc)
-    _exp_vec(hh, ph1, y, out)
-    # F1 = Phi1 - 3 Phi2 + 4 Phi3 ; F2 = Phi2 - 2 Phi3 (on N_a + N_b, times 2) ; F3 = -Phi2 + 4 Phi3
-    _phi_vec(hh, ph1, 1, Nu, 1.0, out)
-    _phi_vec(hh, ph1, 2, Nu, -3.0, out)
-    _phi_vec(hh, ph1, 3, Nu, 4.0, out)
-    for i in range(y.shape[0]):
-        tmp[i] = Na[i] + Nb[i]
-    _phi_vec(hh, ph1, 2, tmp, 2.0, out)
-    _phi_vec(hh, ph1, 3, tmp, -4.0, out)
-    _phi_vec(hh, ph1, 2, Nc, -1.0, out)
-    _phi_vec(hh, ph1, 3, Nc, 4.0, out)
-
-
-
 @njit(cache=True, nogil=True)
 def fixed_steps(p, y0, contact, h, t0, t1, nsteps):
     """Integrate with nsteps equal Dormand-Prince steps in a fixed mode, no events (for the
@@ -347,60 +264,20 @@ def dense_eval(p, y0, contact, h, t0, hh, x):
 
 
 @njit(cache=True, nogil=True)
-def _etd_pair(t, y, f, hh, p, contact, h, c, y_new, f_new, ym, E, PH, rtol, atol):
-    """Contact-phase step: ETDRK4 over hh and over two hh/2, Richardson error estimate and local
-    extrapolation (y_new = y_2 + (y_2 - y_1)/15); ym = the state at mid-step (for dense output).
-    f = rhs(t, y) given; f_new = rhs(t + hh, y_new) returned. Returns scipy's error norm."""
-    n = y.shape[0]
-    Nu = E[0]
-    yf = E[1]
-    Nm = E[8]
+def _make_q(K, Q, n):
+    """Dense-output coefficients of a Dormand-Prince step: scipy's K P."""
     for i in range(n):
-        Nu[i] = f[i]
-    Nu[0] -= y[1]
-    Nu[1] += c * y[1]
-    _phis(-c * hh, PH[0])
-    _phis(-c * hh / 2, PH[1])
-    _phis(-c * hh / 4, PH[2])
-    etd4_step(t, y, Nu, hh, p, contact, h, c, PH[0], PH[1], yf, E[2], E[3], E[4], E[5], E[6], E[7], Nm)
-    etd4_step(t, y, Nu, hh / 2, p, contact, h, c, PH[1], PH[2], ym, E[2], E[3], E[4], E[5], E[6], E[7], Nm)
-    _nonlin(t + hh / 2, ym, p, contact, h, c, Nm)
-    etd4_step(t + hh / 2, ym, Nm, hh / 2, p, contact, h, c, PH[1], PH[2], y_new, E[2], E[3], E[4], E[5], E[6], E[7], E[0])
-    s2 = 0.0
-    for i in range(n):
-        e = (y_new[i] - yf[i]) / 15.0
-        y_new[i] += e
-        sc = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
-        q = e / sc
-        s2 += q * q
-    m.rhs(t + hh, y_new, p, contact, h, f_new)
-    return math.sqrt(s2 / n)
+        for c in range(4):
+            acc = 0.0
+            for j in range(7):
+                acc += K[j, i] * _P[j, c]
+            Q[i, c] = acc
 
 
-@njit(cache=True, nogil=True)
-def _make_q(use_etd, K, Q, y_old, y_new, ym, f_old, f_new, hh):
-    """Dense-output coefficients: scipy's K P for Dormand-Prince steps; for exponential steps the
-    quartic through y_old, ym (mid-step), y_new with the slopes f_old, f_new at the ends."""
-    n = y_old.shape[0]
-    if not use_etd:
-        for i in range(n):
-            for c in range(4):
-                acc = 0.0
-                for j in range(7):
-                    acc += K[j, i] * _P[j, c]
-                Q[i, c] = acc
-        return
-    for i in range(n):
-        f0 = f_old[i]
-        a = (y_new[i] - y_old[i]) / hh - f0
-        b = (ym[i] - y_old[i]) / hh - f0 / 2
-        cc = f_new[i] - f0
-        q3 = 2 * cc - 8 * a + 16 * b
-        q2 = cc - 2 * a - 2 * q3
-        Q[i, 0] = f0
-        Q[i, 1] = a - q2 - q3
-        Q[i, 2] = q2
-        Q[i, 3] = q3
+#: a Dormand-Prince step accepted in contact with h C_c / m-bar above this is at its stability
+#: limit (DP5's real stability interval ends at -3.3), so the impact transient has decayed below
+#: the tolerance: the rest of the contact segment is stepped with Radau IIA (stiff=True).
+SWITCH_HC = 2.0
 
 
 @njit(cache=True, nogil=True)
@@ -409,10 +286,14 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     terminal event in the new mode (the reference engine's loop, compiled).
 
     ev: (cap, 4) buffer for events (t, kind, z, zd); samples: (len(sample_t), 2) filled with
-    (z, z') at sample_t; y_out: final state; extrema: (4,) or (5,) out zmin, zmax, zdmin, zdmax [, steps taken in contact mode].
-    stiff: in contact mode, step with the exponential pair of :func:`_etd_pair` instead of
-    Dormand-Prince (exact in the stiff damper term; a different step sequence from scipy's).
-    Returns (t_reached, contact, h, n_events, stopped, status, nfev, nsteps, nrejected).
+    (z, z') at sample_t; y_out: final state; extrema: (4,), (5,) or (8,) out zmin, zmax, zdmin, zdmax
+    [, steps taken in contact mode [, Radau steps, their evaluations, Radau steps discarded for an event]].
+    stiff: once the impact transient of a contact segment has decayed (a Dormand-Prince step
+    accepted with h C_c / m-bar > SWITCH_HC), step the rest of the segment with Radau IIA
+    (:mod:`magswim.engine._radau`); a Radau step across which a watched event changes sign is
+    discarded and the segment finishes with Dormand-Prince steps, which locate the event as the
+    reference does. stiff=False: scipy's RK45 throughout, step for step.
+    Returns (t_reached, contact, h, n_event, stopped, status, nfev, nsteps, nrejected).
     """
     n = NS
     y = y_in.copy()
@@ -423,10 +304,18 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     K = np.empty((7, n))
     Q = np.empty((n, 4))
     buf = np.zeros(n)
-    ym = np.empty(n)
     f_old = np.empty(n)
-    E = np.empty((9, n))  # ETD work vectors
-    PH = np.empty((3, 6))  # phi functions at -c h, -c h/2, -c h/4
+    # Radau work
+    J = np.empty((2, 2))
+    Z = np.zeros((3, n))
+    Zp = np.zeros((3, n))
+    F = np.empty((3, n))
+    W = np.empty((3, n))
+    err_v = np.empty(n)
+    sc_v = np.empty(n)
+    fw = np.empty(n)
+    yp_old = np.empty(n)
+    newton_tol = max(10 * EPS / rtol, min(0.03, rtol**0.5))
     kinds = np.zeros(8, np.int64)
     dirs = np.zeros(8, np.int64)
     terms = np.zeros(8, np.int64)
@@ -451,6 +340,10 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     status = ST_OK
     first_step = -1.0
     ok_loop = False
+    cdamp = p[m.P_CC] / p[m.P_MBAR]
+    n_radau = 0
+    n_radau_fev = 0
+    n_fallback = 0
     for _seg in range(100000):
         if t >= t1:
             ok_loop = True
@@ -465,50 +358,141 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             nfev += 1
         for k in range(nw):
             g[k] = m.event_value(kinds[k], t, y, p)
-        use_etd = stiff and contact != 0 and p[m.P_CC] > 0.0
-        cdamp = p[m.P_CC] / p[m.P_MBAR]
+        may_radau = stiff and contact != 0 and cdamp > 0.0
+        radau = False
+        r_have_prev = False  # a previous Radau step of this segment (for the Newton start)
+        r_h_old = -1.0
+        r_err_old = -1.0
+        r_jac_current = False
+        tp_prev = 0.0
+        hp_prev = 1.0
         seg_steps = 0
         h_prev = 0.0  # size of the step before the current one
         h_last = 0.0
         terminated = False
         term_kind = -1
         while True:
-            # ---- one scipy RK45 step
             min_step = 10 * abs(np.nextafter(t, np.inf) - t)
             if h_abs < min_step:
                 h_abs = min_step
             rejected = False
             failed = False
-            while True:
-                if h_abs < min_step:
-                    failed = True
+            step_radau = radau
+            nf_before = nfev
+            if step_radau:
+                # ---- one Radau IIA step, scipy's controller
+                r_safety = 0.9
+                while True:
+                    if h_abs < min_step:
+                        failed = True
+                        break
+                    t_new = t + h_abs
+                    if t_new - t1 > 0:
+                        t_new = t1
+                    hh = t_new - t
+                    h_abs = abs(hh)
+                    if r_have_prev:
+                        _radau.extrapolate(t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
+                    else:
+                        for s_ in range(3):
+                            for i in range(n):
+                                Z[s_, i] = 0.0
+                    for i in range(n):
+                        sc_v[i] = atol[i] + abs(y[i]) * rtol
+                    while True:
+                        conv, n_iter, rate = _radau.collocation(t, y, hh, p, contact, h, J, Z, F, W, sc_v, newton_tol, work)
+                        nfev += 3 * n_iter
+                        if conv or r_jac_current:
+                            break
+                        _radau.jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw)
+                        nfev += 2
+                        r_jac_current = True
+                        if r_have_prev:
+                            _radau.extrapolate(t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
+                        else:
+                            for s_ in range(3):
+                                for i in range(n):
+                                    Z[s_, i] = 0.0
+                    if not conv:
+                        h_abs *= 0.5
+                        continue
+                    for i in range(n):
+                        y_new[i] = y[i] + Z[2, i]
+                    _radau.error_vector(f, Z, hh, J, err_v)
+                    err = _radau.norm_scaled(err_v, y, y_new, rtol, atol)
+                    r_safety = 0.9 * (2 * _radau.NEWTON_MAXITER + 1) / (2 * _radau.NEWTON_MAXITER + n_iter)
+                    if rejected and err > 1:
+                        _radau.error_refined(t, y, f, Z, hh, J, err_v, p, contact, h, work, fw)
+                        nfev += 1
+                        err = _radau.norm_scaled(err_v, y, y_new, rtol, atol)
+                    if err > 1:
+                        fac = _radau.predict_factor(h_abs, r_h_old, err, r_err_old)
+                        h_abs *= max(_radau.MIN_FACTOR, r_safety * fac)
+                        rejected = True
+                        nrej += 1
+                        continue
                     break
-                t_new = t + h_abs
-                if t_new - t1 > 0:
-                    t_new = t1
-                hh = t_new - t
-                h_abs = abs(hh)
-                if use_etd:
-                    err = _etd_pair(t, y, f, hh, p, contact, h, cdamp, y_new, f_new, ym, E, PH, rtol, atol)
-                    nfev += 11
-                else:
+                if not failed:
+                    recompute_jac = n_iter > 2 and rate > 1e-3
+                    fac = min(_radau.MAX_FACTOR, r_safety * _radau.predict_factor(h_abs, r_h_old, err, r_err_old))
+                    m.rhs(t_new, y_new, p, contact, h, f_new)
+                    nfev += 1
+                    r_h_old = h_abs
+                    r_err_old = err
+                    h_next = h_abs * fac
+            else:
+                # ---- one scipy RK45 step
+                while True:
+                    if h_abs < min_step:
+                        failed = True
+                        break
+                    t_new = t + h_abs
+                    if t_new - t1 > 0:
+                        t_new = t1
+                    hh = t_new - t
+                    h_abs = abs(hh)
                     err = rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol)
                     nfev += 6
-                if err < 1:
-                    if err == 0:
-                        factor = MAX_FACTOR
-                    else:
-                        factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
-                    if rejected:
-                        factor = min(1.0, factor)
-                    h_abs *= factor
-                    break
-                h_abs *= max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
-                rejected = True
-                nrej += 1
+                    if err < 1:
+                        if err == 0:
+                            factor = MAX_FACTOR
+                        else:
+                            factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
+                        if rejected:
+                            factor = min(1.0, factor)
+                        h_next = h_abs * factor
+                        break
+                    h_abs *= max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
+                    rejected = True
+                    nrej += 1
             if failed:
                 status = ST_FAILED
                 break
+            # ---- event functions at the step end
+            for k in range(nw):
+                if kinds[k] == m.EV_TORQUE and p[m.P_OMEGA] > 0.0:
+                    # the torque at the step end is in the derivative: f[8] = -T_paper omega
+                    # (same sign, so the same events; the root itself is found on event_value)
+                    g_new[k] = -f_new[8] / p[m.P_OMEGA]
+                else:
+                    g_new[k] = m.event_value(kinds[k], t_new, y_new, p)
+            na = 0
+            for k in range(nw):
+                up = g[k] <= 0 and g_new[k] >= 0
+                down = g[k] >= 0 and g_new[k] <= 0
+                if (up and dirs[k] > 0) or (down and dirs[k] < 0) or ((up or down) and dirs[k] == 0):
+                    act[na] = k
+                    na += 1
+            if step_radau:
+                n_radau_fev += nfev - nf_before
+            if step_radau and na > 0:
+                # an event inside a Radau step: discard it and finish the segment with
+                # Dormand-Prince steps, which locate the event as the reference does
+                radau = False
+                may_radau = False
+                h_abs = min(h_abs, SWITCH_HC / cdamp)
+                n_fallback += 1
+                continue
             nsteps += 1
             seg_steps += 1
             if contact:
@@ -517,6 +501,21 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             h_last = hh
             t_old = t
             # y_old lives in `work` from here on (dense output)
+            if step_radau:
+                n_radau += 1
+                for i in range(n):
+                    yp_old[i] = y[i]
+                    for s_ in range(3):
+                        Zp[s_, i] = Z[s_, i]
+                tp_prev = t
+                hp_prev = hh
+                r_have_prev = True
+                if recompute_jac:
+                    _radau.jacobian(t_new, y_new, f_new, p, contact, h, atol, rtol, J, work, fw)
+                    nfev += 2
+                    r_jac_current = True
+                else:
+                    r_jac_current = False
             for i in range(n):
                 work[i] = y[i]
                 y[i] = y_new[i]
@@ -524,24 +523,11 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 f[i] = f_new[i]
             t = t_new
             t_end = t
+            h_abs = h_next
             have_q = False
-            # ---- events
-            for k in range(nw):
-                if kinds[k] == m.EV_TORQUE and not use_etd and p[m.P_OMEGA] > 0.0:
-                    # the torque at the step end is in the FSAL derivative: f[8] = -T_paper omega
-                    # (same sign, so the same events; the root itself is found on event_value)
-                    g_new[k] = -f[8] / p[m.P_OMEGA]
-                else:
-                    g_new[k] = m.event_value(kinds[k], t, y, p)
-            na = 0
-            for k in range(nw):
-                up = g[k] <= 0 and g_new[k] >= 0
-                down = g[k] >= 0 and g_new[k] <= 0
-                if (up and dirs[k] > 0) or (down and dirs[k] < 0) or ((up or down) and dirs[k] == 0):
-                    act[na] = k
-                    na += 1
+            # ---- events (Dormand-Prince steps only)
             if na > 0:
-                _make_q(use_etd, K, Q, work, y, ym, f_old, f, hh)
+                _make_q(K, Q, n)
                 have_q = True
                 for a in range(na):
                     roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, work, Q, p, buf)
@@ -575,10 +561,13 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                         break
             # ---- samples in [t_old, t_end]
             while isamp < ns and sample_t[isamp] <= t_end:
-                if not have_q:
-                    _make_q(use_etd, K, Q, work, y, ym, f_old, f, hh)
-                    have_q = True
-                _dense(sample_t[isamp], t_old, hh, work, Q, 2, buf)
+                if step_radau:
+                    _radau.hermite(sample_t[isamp], t_old, hh, work, f_old, y, f, buf)
+                else:
+                    if not have_q:
+                        _make_q(K, Q, n)
+                        have_q = True
+                    _dense(sample_t[isamp], t_old, hh, work, Q, 2, buf)
                 samples[isamp, 0] = buf[0]
                 samples[isamp, 1] = buf[1]
                 isamp += 1
@@ -593,6 +582,11 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 g[k] = g_new[k]
             if t - t1 >= 0:
                 break
+            if may_radau and not radau and hh * cdamp > SWITCH_HC:
+                radau = True
+                _radau.jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw)
+                nfev += 2
+                r_jac_current = True
         if status != ST_OK:
             break
         if n_ev > cap:
@@ -625,32 +619,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     extrema[3] = zdmax
     if extrema.shape[0] > 4:
         extrema[4] = csteps
+    if extrema.shape[0] > 7:
+        extrema[5] = n_radau
+        extrema[6] = n_radau_fev
+        extrema[7] = n_fallback
     return t, contact, h, n_ev, stopped, status, nfev, nsteps, nrej
-
-
-@njit(cache=True, nogil=True)
-def etd_fixed_steps(p, y0, contact, h, t0, t1, nsteps):
-    """nsteps equal ETDRK4 steps in a fixed mode (order test of the contact-phase scheme)."""
-    n = y0.shape[0]
-    c = p[m.P_CC] / p[m.P_MBAR] if contact else 0.0
-    y = y0.copy()
-    Nu = np.empty(n)
-    out = np.empty(n)
-    Na = np.empty(n)
-    Nb = np.empty(n)
-    Nc = np.empty(n)
-    a = np.empty(n)
-    b = np.empty(n)
-    cc = np.empty(n)
-    tmp = np.empty(n)
-    hh = (t1 - t0) / nsteps
-    ph1 = np.empty(6)
-    ph2 = np.empty(6)
-    _phis(-c * hh, ph1)
-    _phis(-c * hh / 2, ph2)
-    for k in range(nsteps):
-        _nonlin(t0 + k * hh, y, p, contact, h, c, Nu)
-        etd4_step(t0 + k * hh, y, Nu, hh, p, contact, h, c, ph1, ph2, out, Na, Nb, Nc, a, b, cc, tmp)
-        for i in range(n):
-            y[i] = out[i]
-    return y

@@ -29,11 +29,16 @@ _NO_SAMPLES = np.zeros(0)
 class FastEngine(Engine):
     """Compiled Dormand-Prince 5(4), scipy's error control, exact event location (SI).
 
-    ``shooting``: secant-Newton acceleration of the steady-state march. ``stiff``: step the
-    contact phase with an exponential Runge-Kutta pair (opt-in; different step sequence)."""
+    ``shooting``: secant-Newton acceleration of the steady-state march. ``stiff`` (default):
+    once a contact's impact transient has decayed, step the resting flap with Radau IIA
+    (:mod:`magswim.engine._radau`); ``stiff=False`` is scipy's RK45 step for step."""
 
     name = "fast"
-    method = "RK45 (Dormand-Prince 5(4)), compiled"
+    @property
+    def method(self):
+        if self.stiff:
+            return "RK45 (Dormand-Prince 5(4)) + Radau IIA (5) in the resting contact phase, compiled"
+        return "RK45 (Dormand-Prince 5(4)), compiled"
 
     def advance(self, p, y, contact, h, t0, t1, sample_times=None, stop_on_penetration=False) -> Advance:
         p = np.ascontiguousarray(p, dtype=float)
@@ -59,7 +64,7 @@ class FastEngine(Engine):
                        status=_STATUS[status], message=_MESSAGE[status])
 
     # ---------------------------------------------------------------- whole runs, compiled
-    def __init__(self, rtol: float = 1e-8, shooting: bool = True, stiff: bool = False):
+    def __init__(self, rtol: float = 1e-8, shooting: bool = True, stiff: bool = True):
         super().__init__(rtol)
         self.shooting = shooting
         self.stiff = stiff
@@ -131,10 +136,11 @@ class FastEngine(Engine):
                            min(zmin_run, zmin_win), max(zmax_run, zmax_win), zmin_win, zmax_win, stats)
 
 
-def design_rows(design, phase0=None, stiff=False):
+def design_rows(design, phase0=None, stiff=None):
     """(p, q): packed parameters and the settings row of :func:`_periodic.solve_design` (SI).
 
-    ``p`` carries the design's C_c (0 when 'auto': the rule sets it)."""
+    ``p`` carries the design's C_c (0 when 'auto': the rule sets it). ``stiff``: Radau IIA in the
+    resting contact phase; None follows ``solver.contact_stepper``."""
     from ..api import initial_phase
 
     d = design.derived
@@ -164,5 +170,7 @@ def design_rows(design, phase0=None, stiff=False):
     q[_periodic.Q_SPP] = sol.samples_per_period
     q[_periodic.Q_RTOL] = sol.rtol
     q[_periodic.Q_SHOOT] = 1.0
+    if stiff is None:
+        stiff = sol.contact_stepper == "radau"
     q[_periodic.Q_STIFF] = 1.0 if stiff else 0.0
     return p, q

@@ -1,0 +1,281 @@
+"""Radau IIA (order 5) for the resting part of the contact phase: the stiff integrator of the
+fast engine.
+
+While the flap rests on the wall the contact damper makes eq. (2) stiff: z'' has the term
+-(C_c / m-bar) z' with C_c / m-bar ~ 2e4 1/s, and an explicit Dormand-Prince step is held at
+its stability limit (h C_c / m-bar ~ 3) although the solution varies slowly. This module is
+scipy's ``Radau`` method (three-stage Radau IIA collocation, simplified Newton on the
+transformed system with one real and one complex block, the embedded error estimate of
+Hairer & Wanner, and their predictive step-size controller), compiled and specialised to the
+model's state:
+
+* only (z, z') enter the Newton iteration, with a 2x2 Jacobian J taken by finite differences
+  of the model's own ``rhs``; the real and complex 2x2 systems are solved in closed form;
+* the running integrals y[2:] never feed back into the dynamics, so their Jacobian rows are
+  left out (a W-method in those rows): their stage values are then exactly the collocation
+  quadrature h A F of the integrands, and their error estimate the difference between the
+  order-5 and the embedded quadrature;
+* dense output is the quintic Hermite interpolant of z through (z, z', z'') at both ends of the
+  step (z' its derivative), of order 6 in z and 5 in z' (the collocation cubic is of order 3).
+
+Nothing of the physics is restated: every evaluation is ``model.rhs``. SI units.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..physics import model as m
+
+S6 = 6.0**0.5
+C = np.array([(4 - S6) / 10, (4 + S6) / 10, 1.0])
+E = np.array([-13 - 7 * S6, -13 + 7 * S6, -1.0]) / 3
+MU_REAL = 3 + 3 ** (2 / 3) - 3 ** (1 / 3)
+MU_COMPLEX = (3 + 0.5 * (3 ** (1 / 3) - 3 ** (2 / 3))) - 0.5j * (3 ** (5 / 6) + 3 ** (7 / 6))
+T = np.array([
+    [0.09443876248897524, -0.14125529502095421, 0.03002919410514742],
+    [0.25021312296533332, 0.20412935229379994, -0.38294211275726192],
+    [1.0, 1.0, 0.0]])
+TI = np.array([
+    [4.17871859155190428, 0.32768282076106237, 0.52337644549944951],
+    [-4.17871859155190428, -0.32768282076106237, 0.47662355450055044],
+    [0.50287263494578682, -2.57192694985560522, 0.59603920482822492]])
+P = np.array([
+    [13 / 3 + 7 * S6 / 3, -23 / 3 - 22 * S6 / 3, 10 / 3 + 5 * S6],
+    [13 / 3 - 7 * S6 / 3, -23 / 3 + 22 * S6 / 3, 10 / 3 - 5 * S6],
+    [1 / 3, -8 / 3, 10 / 3]])
+NEWTON_MAXITER = 6
+MIN_FACTOR = 0.2
+MAX_FACTOR = 10.0
+NS = m.N_STATE
+
+
+def tableau():
+    """(C, A, b) of the three-stage Radau IIA method, A = T diag(1/mu) T^-1 (for tests)."""
+    lam = np.array([[MU_REAL, 0, 0], [0, MU_COMPLEX.real, -MU_COMPLEX.imag], [0, MU_COMPLEX.imag, MU_COMPLEX.real]])
+    A = T @ np.linalg.inv(lam) @ TI
+    return C.copy(), A, A[-1].copy()
+
+
+@njit(cache=True, nogil=True)
+def jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw):
+    """J[2, 2] = d(z', z'')/d(z, z') at (t, y) by forward differences of ``model.rhs`` (2 evaluations)."""
+    for i in range(NS):
+        work[i] = y[i]
+    for j in range(2):
+        scale = max(abs(y[j]), atol[j] / rtol)
+        dj = 1e-7 * scale
+        work[j] = y[j] + dj
+        dj = work[j] - y[j]
+        m.rhs(t, work, p, contact, h, fw)
+        J[0, j] = (fw[0] - f[0]) / dj
+        J[1, j] = (fw[1] - f[1]) / dj
+        work[j] = y[j]
+
+
+@njit(cache=True, nogil=True)
+def _solve2(a00, a01, a10, a11, b0, b1):
+    det = a00 * a11 - a01 * a10
+    return (a11 * b0 - a01 * b1) / det, (a00 * b1 - a10 * b0) / det
+
+
+@njit(cache=True, nogil=True)
+def collocation(t, y, hh, p, contact, h, J, Z, F, W, scale, tol, work):
+    """Solve the collocation system for the stage increments Z[3, n] (initial guess in Z) by
+    scipy's simplified Newton iteration. Returns (converged, iterations, rate)."""
+    mr = MU_REAL / hh
+    mc = MU_COMPLEX / hh
+    n = NS
+    for i in range(n):
+        for k in range(3):
+            W[k, i] = TI[k, 0] * Z[0, i] + TI[k, 1] * Z[1, i] + TI[k, 2] * Z[2, i]
+    # (mr I - J) and (mc I - J), 2x2
+    r00, r01, r10, r11 = mr - J[0, 0], -J[0, 1], -J[1, 0], mr - J[1, 1]
+    c00, c01, c10, c11 = mc - J[0, 0], -J[0, 1] + 0j, -J[1, 0] + 0j, mc - J[1, 1]
+    dw_old = -1.0
+    rate = -1.0
+    converged = False
+    k_done = 0
+    for k in range(NEWTON_MAXITER):
+        k_done = k + 1
+        for s in range(3):
+            for i in range(n):
+                work[i] = y[i] + Z[s, i]
+            m.rhs(t + C[s] * hh, work, p, contact, h, F[s])
+        finite = True
+        for s in range(3):
+            for i in range(n):
+                if not math.isfinite(F[s, i]):
+                    finite = False
+        if not finite:
+            break
+        acc = 0.0
+        fr0 = fr1 = 0.0
+        fc0 = fc1 = 0j
+        for i in range(n):
+            f_real = TI[0, 0] * F[0, i] + TI[0, 1] * F[1, i] + TI[0, 2] * F[2, i] - mr * W[0, i]
+            tc1 = TI[1, 0] * F[0, i] + TI[1, 1] * F[1, i] + TI[1, 2] * F[2, i]
+            tc2 = TI[2, 0] * F[0, i] + TI[2, 1] * F[1, i] + TI[2, 2] * F[2, i]
+            f_cplx = (tc1 + 1j * tc2) - mc * (W[1, i] + 1j * W[2, i])
+            if i == 0:
+                fr0 = f_real
+                fc0 = f_cplx
+            elif i == 1:
+                fr1 = f_real
+                fc1 = f_cplx
+            else:
+                d0 = f_real / mr
+                dc = f_cplx / mc
+                W[0, i] += d0
+                W[1, i] += dc.real
+                W[2, i] += dc.imag
+                q0 = d0 / scale[i]
+                q1 = dc.real / scale[i]
+                q2 = dc.imag / scale[i]
+                acc += q0 * q0 + q1 * q1 + q2 * q2
+        d0a, d0b = _solve2(r00, r01, r10, r11, fr0, fr1)
+        dca, dcb = _solve2(c00, c01, c10, c11, fc0, fc1)
+        W[0, 0] += d0a
+        W[0, 1] += d0b
+        W[1, 0] += dca.real
+        W[1, 1] += dcb.real
+        W[2, 0] += dca.imag
+        W[2, 1] += dcb.imag
+        s0 = scale[0]
+        s1 = scale[1]
+        acc += ((d0a / s0) ** 2 + (dca.real / s0) ** 2 + (dca.imag / s0) ** 2
+                + (d0b / s1) ** 2 + (dcb.real / s1) ** 2 + (dcb.imag / s1) ** 2)
+        dw = math.sqrt(acc / (3 * n))
+        if dw_old >= 0.0:
+            rate = dw / dw_old
+        if rate >= 0.0 and (rate >= 1.0 or rate ** (NEWTON_MAXITER - k) / (1 - rate) * dw > tol):
+            break  # diverging or too slow to converge: not converged
+        for i in range(n):
+            for s in range(3):
+                Z[s, i] = T[s, 0] * W[0, i] + T[s, 1] * W[1, i] + T[s, 2] * W[2, i]
+        if dw == 0.0 or (rate >= 0.0 and rate / (1 - rate) * dw < tol):
+            converged = True
+            break
+        dw_old = dw
+    return converged, k_done, rate
+
+
+@njit(cache=True, nogil=True)
+def error_vector(f, Z, hh, J, err):
+    """scipy's Radau error estimate (mu_real/h I - J)^-1 (f + Z^T E / h); J enters the (z, z')
+    block only (the integrals' rows are left out, see the module notes)."""
+    mr = MU_REAL / hh
+    for i in range(NS):
+        err[i] = f[i] + (E[0] * Z[0, i] + E[1] * Z[1, i] + E[2] * Z[2, i]) / hh
+    a, b = _solve2(mr - J[0, 0], -J[0, 1], -J[1, 0], mr - J[1, 1], err[0], err[1])
+    err[0] = a
+    err[1] = b
+    for i in range(2, NS):
+        err[i] = err[i] / mr
+
+
+@njit(cache=True, nogil=True)
+def error_refined(t, y, f_unused, Z, hh, J, err, p, contact, h, work, fw):
+    """scipy's second error estimate after a rejection: (mu_real/h I - J)^-1 (f(t, y + err) + Z^T E / h)."""
+    for i in range(NS):
+        work[i] = y[i] + err[i]
+    m.rhs(t, work, p, contact, h, fw)
+    error_vector(fw, Z, hh, J, err)
+
+
+@njit(cache=True, nogil=True)
+def norm_scaled(err, y, y_new, rtol, atol):
+    s = 0.0
+    for i in range(NS):
+        sc = atol[i] + max(abs(y[i]), abs(y_new[i])) * rtol
+        q = err[i] / sc
+        s += q * q
+    return math.sqrt(s / NS)
+
+
+@njit(cache=True, nogil=True)
+def predict_factor(h_abs, h_abs_old, err, err_old):
+    """scipy's (Hairer-Wanner/Gustafsson) predictive step-size factor; *_old < 0 means none."""
+    if err_old < 0.0 or h_abs_old < 0.0 or err == 0.0:
+        mult = 1.0
+    else:
+        mult = h_abs / h_abs_old * (err_old / err) ** 0.25
+    if err == 0.0:
+        return MAX_FACTOR
+    return min(1.0, mult) * err ** -0.25
+
+
+@njit(cache=True, nogil=True)
+def extrapolate(t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
+    """Initial stage guess: the previous step's collocation cubic at t + C h, minus y (scipy)."""
+    for s in range(3):
+        x = (t + C[s] * hh - t_prev) / h_prev
+        x2 = x * x
+        x3 = x2 * x
+        for i in range(NS):
+            q0 = Z_prev[0, i] * P[0, 0] + Z_prev[1, i] * P[1, 0] + Z_prev[2, i] * P[2, 0]
+            q1 = Z_prev[0, i] * P[0, 1] + Z_prev[1, i] * P[1, 1] + Z_prev[2, i] * P[2, 1]
+            q2 = Z_prev[0, i] * P[0, 2] + Z_prev[1, i] * P[1, 2] + Z_prev[2, i] * P[2, 2]
+            Z0[s, i] = y_prev_old[i] + q0 * x + q1 * x2 + q2 * x3 - y[i]
+
+
+@njit(cache=True, nogil=True)
+def hermite(tt, t_old, hh, y_old, f_old, y_new, f_new, out):
+    """(z, z') at tt from the quintic Hermite interpolant of z with z, z' = f[0], z'' = f[1] at
+    both step ends (order 6 in z, 5 in z')."""
+    x = (tt - t_old) / hh
+    x2 = x * x
+    x3 = x2 * x
+    x4 = x3 * x
+    x5 = x4 * x
+    h0 = 1 - 10 * x3 + 15 * x4 - 6 * x5
+    h1 = x - 6 * x3 + 8 * x4 - 3 * x5
+    h2 = 0.5 * x2 - 1.5 * x3 + 1.5 * x4 - 0.5 * x5
+    h3 = 10 * x3 - 15 * x4 + 6 * x5
+    h4 = -4 * x3 + 7 * x4 - 3 * x5
+    h5 = 0.5 * x3 - x4 + 0.5 * x5
+    d0 = -30 * x2 + 60 * x3 - 30 * x4
+    d1 = 1 - 18 * x2 + 32 * x3 - 15 * x4
+    d2 = x - 4.5 * x2 + 6 * x3 - 2.5 * x4
+    d3 = -d0
+    d4 = -12 * x2 + 28 * x3 - 15 * x4
+    d5 = 1.5 * x2 - 4 * x3 + 2.5 * x4
+    za, va, aa = y_old[0], f_old[0], f_old[1]
+    zb, vb, ab = y_new[0], f_new[0], f_new[1]
+    out[0] = h0 * za + hh * h1 * va + hh * hh * h2 * aa + h3 * zb + hh * h4 * vb + hh * hh * h5 * ab
+    out[1] = (d0 * za + d3 * zb) / hh + d1 * va + hh * d2 * aa + d4 * vb + hh * d5 * ab
+
+
+@njit(cache=True, nogil=True)
+def fixed_steps(p, y0, contact, h, t0, t1, nsteps):
+    """nsteps equal Radau IIA steps in a fixed mode, Newton to round-off (order test). Returns y(t1)."""
+    y = y0.copy()
+    f = np.empty(NS)
+    J = np.empty((2, 2))
+    Z = np.zeros((3, NS))
+    F = np.empty((3, NS))
+    W = np.empty((3, NS))
+    work = np.empty(NS)
+    fw = np.empty(NS)
+    atol = np.full(NS, 1e-12)
+    scale = np.ones(NS)
+    hh = (t1 - t0) / nsteps
+    for k in range(nsteps):
+        t = t0 + k * hh
+        m.rhs(t, y, p, contact, h, f)
+        jacobian(t, y, f, p, contact, h, atol, 1e-8, J, work, fw)
+        for s in range(3):
+            for i in range(NS):
+                Z[s, i] = 0.0
+        for i in range(NS):
+            scale[i] = 1e-13 * abs(y[i]) + 1e-30
+        # Newton restarted from its last iterate until converged to round-off (the running
+        # integrals are updated from the stages of the previous iterate, so they lag by one)
+        for _ in range(4):
+            conv, _it, _rate = collocation(t, y, hh, p, contact, h, J, Z, F, W, scale, 1.0, work)
+        for i in range(NS):
+            y[i] += Z[2, i]
+    return y
