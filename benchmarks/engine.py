@@ -42,7 +42,32 @@ def random_designs(base, n, seed=1):
     return out
 
 
+def python_rhs_child(cc):
+    """Run under NUMBA_DISABLE_JIT=1: the reference engine with every kernel as plain Python.
+    Prints the time to the steady state (+ window) and for ten revolutions [s]."""
+    import magswim
+    from magswim.analysis.steady import run_periodic
+    from magswim.api import initial_phase
+    from magswim.engine import ReferenceEngine
+    from magswim.physics import model as m
+
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    d = magswim.load_design(os.path.join(root, "examples", "paper-prototype.toml")).with_changes({"contact.damping": cc})
+    p = m.pack_parameters(d, cc, initial_phase(d))
+    ref = ReferenceEngine(d.solver.rtol)
+    t_ss = best(lambda: run_periodic(d, ref, p), 1)
+    y0 = np.zeros(m.N_STATE)
+    y0[0] = p[m.P_Z0]
+    c0, h0 = m.initial_mode(0.0, y0, p)
+    t10 = best(lambda: ref.advance(p, y0, c0, h0, 0.0, 10.0 / d.drive.frequency), 1)
+    print(t_ss, t10)
+
+
 def main(argv=None):
+    if argv is None:
+        argv = sys.argv[1:]
+    if argv and argv[0] == "--python-rhs-child":
+        return python_rhs_child(float(argv[1]))
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--designs", type=int, default=400, help="designs in the batch measurement")
     ap.add_argument("--repeat", type=int, default=5)
@@ -96,20 +121,50 @@ def main(argv=None):
     print(f"  simulate() end to end: reference {t_sim_ref * 1e3:.1f} ms, fast {t_sim_fast * 1e3:.2f} ms, ratio {t_sim_ref / t_sim_fast:.1f}x")
     print(f"  time per step: fast {t_fast / r.stats.nsteps * 1e6:.2f} us, reference {t_ref / r.stats.nsteps * 1e6:.1f} us")
 
-    # ---- opt-in exponential contact steps (FastEngine(stiff=True))
-    print("\nstiff contact phase, FastEngine(stiff=True) (opt-in; another step sequence):")
-    for cc_s in (cc, 50.0):
+    # ---- the issue's baseline: solve_ivp with a Python right-hand side (numba disabled), and the
+    # paper's procedure (march a fixed ten revolutions); every engine on the same work
+    ten = 10.0 / d.drive.frequency
+    y0 = np.zeros(m.N_STATE)
+    y0[0] = p[m.P_Z0]
+    c0, h0 = m.initial_mode(0.0, y0, p)
+    fast_dp = FastEngine(d.solver.rtol, stiff=False)
+    t_ref10 = best(lambda: ref.advance(p, y0, c0, h0, 0.0, ten), 1)
+    t_fast10 = best(lambda: fast.advance(p, y0, c0, h0, 0.0, ten), args.repeat * 4)
+    n_fast10 = fast.advance(p, y0, c0, h0, 0.0, ten).nsteps
+    n_ref10 = ref.advance(p, y0, c0, h0, 0.0, ten).nsteps
+    t_dp = best(lambda: run_periodic(d, fast_dp, p), args.repeat * 20)
+    r_dp = run_periodic(d, fast_dp, p)
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    out = subprocess.run([sys.executable, os.path.abspath(__file__), "--python-rhs-child", repr(cc)], env=env,
+                         capture_output=True, text=True, check=True)
+    t_py_ss, t_py10 = (float(x) for x in out.stdout.split())
+    print(f"  fast engine with contact_stepper = 'dopri5' (scipy's RK45 step for step: {r_dp.stats.nsteps} steps) "
+          f"{t_dp * 1e3:.3f} ms")
+    print("\nthe same work by every engine (reference = scipy solve_ivp RK45):")
+    print(f"  {'':40s} {'steady state + window':>22s} {'ten revolutions':>16s}")
+    print(f"  {'reference, Python right-hand side':40s} {t_py_ss * 1e3:19.1f} ms {t_py10 * 1e3:13.1f} ms")
+    print(f"  {'reference, compiled right-hand side':40s} {t_ref * 1e3:19.1f} ms {t_ref10 * 1e3:13.1f} ms  ({n_ref10} steps)")
+    print(f"  {'fast (default: Radau while resting)':40s} {t_fast * 1e3:19.3f} ms {t_fast10 * 1e3:13.3f} ms  ({n_fast10} steps)")
+    print(f"  ratios: fast steady state vs reference steady state: {t_py_ss / t_fast:.0f}x (Python rhs), "
+          f"{t_ref / t_fast:.0f}x (compiled rhs)")
+    print(f"          fast ten revolutions vs reference ten revolutions: {t_py10 / t_fast10:.0f}x (Python rhs), "
+          f"{t_ref10 / t_fast10:.0f}x (compiled rhs)")
+    print(f"          fast steady state vs the issue's baseline (reference, Python rhs, ten revolutions): "
+          f"{t_py10 / t_fast:.0f}x")
+
+    # ---- contact stepper against C_c
+    print("\ncontact stepper against C_c (steady state + window; the impact transient is always Dormand-Prince):")
+    for cc_s in (cc, 15.0, 50.0):
         ds_ = d.with_changes({"contact.damping": cc_s})
         ps = m.pack_parameters(ds_, cc_s, p[m.P_PHI0])
-        es = FastEngine(ds_.solver.rtol, stiff=True)
-        run_periodic(ds_, es, ps)
-        t_s = best(lambda: run_periodic(ds_, es, ps), args.repeat * 4)
-        t_d = best(lambda: run_periodic(ds_, fast, ps), args.repeat * 4)
+        run_periodic(ds_, fast, ps)
+        t_s = best(lambda: run_periodic(ds_, fast, ps), args.repeat * 4)
+        t_d = best(lambda: run_periodic(ds_, fast_dp, ps), args.repeat * 4)
         t_r = best(lambda: run_periodic(ds_, ref, ps), 1)
-        n_s = run_periodic(ds_, es, ps).stats.nsteps
-        n_d = run_periodic(ds_, fast, ps).stats.nsteps
-        print(f"  C_c = {cc_s:6.3g} N s/m: reference {t_r * 1e3:8.2f} ms, fast {t_d * 1e3:7.3f} ms ({n_d} steps), "
-              f"fast+stiff {t_s * 1e3:7.3f} ms ({n_s} steps); ratio reference/stiff {t_r / t_s:6.1f}x")
+        n_s = run_periodic(ds_, fast, ps).stats.nsteps
+        n_d = run_periodic(ds_, fast_dp, ps).stats.nsteps
+        print(f"  C_c = {cc_s:6.3g} N s/m: reference {t_r * 1e3:8.2f} ms ({n_d} steps), dopri5 {t_d * 1e3:7.3f} ms, "
+              f"radau {t_s * 1e3:7.3f} ms ({n_s} steps); ratio reference/radau {t_r / t_s:6.1f}x")
 
     # ---- C_c by the paper's rule
     da = proto.with_changes({"solver.engine": "fast"})

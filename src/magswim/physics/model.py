@@ -388,7 +388,7 @@ def auto_initial_phase(p: np.ndarray) -> float:
     as that magnet approaches the flap; -pi/N_m (mid-way) when F_m(z0) never changes sign."""
     nm = int(p[P_NM])
     half = math.pi / nm
-    alphas = np.linspace(half, 0.0, 2001)  # angle still to go before facing
+    alphas = np.linspace(half, 0.0, 401)  # angle still to go before facing (sign scan; brentq refines)
     f = frozen_torque_series(-alphas, p)[:, 0]
     # last change from attraction (F<0) to repulsion (F>0) before facing
     idx = np.nonzero((f[:-1] < 0.0) & (f[1:] >= 0.0))[0]
