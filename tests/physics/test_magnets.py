@@ -102,7 +102,8 @@ def test_frozen_torque_scales_with_moment_squared(prototype, s):
     assert scaled[3] == pytest.approx(s * s * base[3], rel=1e-12)
 
 
-@pytest.mark.parametrize("n_magnets, signs", [(4, (1, 1, 1, 1)), (3, (1, -1, 1)), (5, (1, 1, -1, 1, -1))])
+@pytest.mark.parametrize("n_magnets, signs", [(4, (1, 1, 1, 1)), (3, (1, -1, 1)), (5, (1, 1, -1, 1, -1)),
+                                              (1, (1,)), (8, (1, -1) * 4), (12, (1,) * 12)])
 def test_rotor_interaction_equals_the_general_dipole_sums(n_magnets, signs):
     """The specialised rotor kernel is the general dipole formulas summed over the rotor magnets."""
     r_m, m_r, m_f = 5.0e-3, 9e-3, 8e-3

@@ -71,6 +71,11 @@ def rotor_interaction(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, sig
     return rotor_sum(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, signs, 0)
 
 
+_N_TABLE = 64
+_COS_PITCH = np.cos(2.0 * np.pi / np.maximum(np.arange(_N_TABLE + 1), 1))
+_SIN_PITCH = np.sin(2.0 * np.pi / np.maximum(np.arange(_N_TABLE + 1), 1))
+
+
 @kernel
 def rotor_sum(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, signs, offset):
     """Superposed interaction of the rotor magnets with the flap magnet at (lambda, 0, z).
@@ -95,11 +100,14 @@ def rotor_sum(z, phi, n_magnets, radius, m_rotor, m_flap, flap_sign, signs, offs
     tc = 0.0
     u = 0.0
     m0z = -flap_sign * m_flap
-    step = 2.0 * math.pi / n_magnets
     c = math.cos(phi)
     s = math.sin(phi)
-    cs = math.cos(step)
-    ss = math.sin(step)
+    if n_magnets <= _N_TABLE:  # the rotation by one magnet pitch 2 pi / N_m, tabulated
+        cs = _COS_PITCH[n_magnets]
+        ss = _SIN_PITCH[n_magnets]
+    else:
+        cs = math.cos(2.0 * math.pi / n_magnets)
+        ss = math.sin(2.0 * math.pi / n_magnets)
     for k in range(n_magnets):
         if k > 0:  # rotate (c, s) by one step
             c, s = c * cs - s * ss, s * cs + c * ss
