@@ -116,6 +116,7 @@ def test_rotor_interaction_equals_the_general_dipole_sums(n_magnets, signs):
         T_p = 0.0
         T_c = 0.0
         U = 0.0
+        scale = 0.0  # size of the single terms: sums that cancel by symmetry are compared to it
         for k in range(n_magnets):
             a = phi + 2 * math.pi * k / n_magnets
             Pk = np.array([0.0, -r_m * math.sin(a), r_m * math.cos(a)])
@@ -123,11 +124,12 @@ def test_rotor_interaction_equals_the_general_dipole_sums(n_magnets, signs):
             F = mg.force_between_dipoles(P - Pk, mk, m0)[0]
             F_tot += F
             tk = -np.cross(Pk, F)[0]
+            scale = max(scale, abs(tk))
             B0 = mg.field_of_dipole(Pk - P, m0)[0]
             T_p += tk
             T_c += tk + np.cross(mk, B0)[0]
             U += mg.energy_between_dipoles(P - Pk, mk, m0)[0]
         assert fz == pytest.approx(F_tot[2], rel=1e-12, abs=1e-18)
-        assert tp == pytest.approx(T_p, rel=1e-11, abs=1e-20)
-        assert tc == pytest.approx(T_c, rel=1e-11, abs=1e-20)
+        assert tp == pytest.approx(T_p, rel=1e-11, abs=1e-13 * scale)
+        assert tc == pytest.approx(T_c, rel=1e-11, abs=1e-13 * scale)
         assert u == pytest.approx(U, rel=1e-12, abs=1e-20)
