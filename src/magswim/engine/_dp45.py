@@ -120,13 +120,18 @@ def _dense(tt, t_old, hh, y_old, Q, ncomp, out):
 
 
 @njit(cache=True, nogil=True)
-def _event_at(kind, tt, t_old, hh, y_old, Q, p, buf):
-    _dense(tt, t_old, hh, y_old, Q, 2, buf)
+def _event_at(kind, tt, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
+    """Event function on the dense output of the step: scipy's quartic (Dormand-Prince steps) or,
+    with ``herm``, the quintic Hermite of a Radau step (:func:`_radau.hermite`)."""
+    if herm:
+        _radau.hermite(tt, t_old, hh, y_old, f_old, y_new, f_new, buf)
+    else:
+        _dense(tt, t_old, hh, y_old, Q, 2, buf)
     return m.event_value(kind, tt, buf, p)
 
 
 @njit(cache=True, nogil=True)
-def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf):
+def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
     """scipy's brentq (Zeros/brentq.c, xtol = rtol = 4 eps, 100 iterations) on the dense event function."""
     xtol = 4 * EPS
     rtol = 4 * EPS
@@ -136,8 +141,8 @@ def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf):
     fblk = 0.0
     spre = 0.0
     scur = 0.0
-    fpre = _event_at(kind, xpre, t_old, hh, y_old, Q, p, buf)
-    fcur = _event_at(kind, xcur, t_old, hh, y_old, Q, p, buf)
+    fpre = _event_at(kind, xpre, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
+    fcur = _event_at(kind, xcur, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
     if fpre == 0.0:
         return xpre
     if fcur == 0.0:
@@ -182,7 +187,7 @@ def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf):
             xcur += scur
         else:
             xcur += delta if sbis > 0 else -delta
-        fcur = _event_at(kind, xcur, t_old, hh, y_old, Q, p, buf)
+        fcur = _event_at(kind, xcur, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
     return xcur
 
 
@@ -485,14 +490,54 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     na += 1
             if step_radau:
                 n_radau_fev += nfev - nf_before
+            r_event = -1
             if step_radau and na > 0:
-                # an event inside a Radau step: discard it and finish the segment with
-                # Dormand-Prince steps, which locate the event as the reference does
-                radau = False
-                may_radau = False
-                h_abs = min(h_abs, SWITCH_HC / cdamp)
-                n_fallback += 1
-                continue
+                # an event inside a Radau step: its root on the step's quintic Hermite, then the
+                # step is taken again to end exactly there (order 5 at the event)
+                all_term = True
+                for a in range(na):
+                    if not terms[act[a]]:
+                        all_term = False
+                located = False
+                if all_term:
+                    t_e = t_new
+                    for a in range(na):
+                        r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, True, f, y_new, f_new)
+                        if a == 0 or r < t_e:
+                            t_e = r
+                            r_event = kinds[act[a]]
+                    h_e = t_e - t
+                    if h_e > 0.0:
+                        nf_before = nfev
+                        if r_have_prev:
+                            _radau.extrapolate(t, h_e, tp_prev, hp_prev, yp_old, Zp, y, Z)
+                        else:
+                            for s_ in range(3):
+                                for i in range(n):
+                                    Z[s_, i] = 0.0
+                        conv, n_iter, rate = _radau.collocation(t, y, h_e, p, contact, h, J, Z, F, W, sc_v, newton_tol, work)
+                        nfev += 3 * n_iter
+                        if conv:
+                            for i in range(n):
+                                y_new[i] = y[i] + Z[2, i]
+                            _radau.error_vector(f, Z, h_e, J, err_v)
+                            if _radau.norm_scaled(err_v, y, y_new, rtol, atol) <= 1.0:
+                                m.rhs(t_e, y_new, p, contact, h, f_new)
+                                nfev += 1
+                                located = True
+                                t_new = t_e
+                                hh = h_e
+                                recompute_jac = False
+                        n_radau_fev += nfev - nf_before
+                if not located:
+                    # discard the step and finish the segment with Dormand-Prince steps, which
+                    # locate the event as the reference does
+                    radau = False
+                    may_radau = False
+                    h_abs = min(h_abs, SWITCH_HC / cdamp)
+                    n_fallback += 1
+                    continue
+                na = 0
             nsteps += 1
             seg_steps += 1
             if contact:
@@ -530,7 +575,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 _make_q(K, Q, n)
                 have_q = True
                 for a in range(na):
-                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, work, Q, p, buf)
+                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, work, Q, p, buf, False, f_old, y, f)
                 # sort the active events by root (insertion sort, few entries)
                 for a in range(1, na):
                     r = roots[a]
@@ -559,6 +604,15 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                         t_end = roots[a]
                         _dense(t_end, t_old, hh, work, Q, n, y)
                         break
+            if r_event >= 0:
+                if n_ev < cap:
+                    ev[n_ev, 0] = t
+                    ev[n_ev, 1] = r_event
+                    ev[n_ev, 2] = y[0]
+                    ev[n_ev, 3] = y[1]
+                n_ev += 1
+                terminated = True
+                term_kind = r_event
             # ---- samples in [t_old, t_end]
             while isamp < ns and sample_t[isamp] <= t_end:
                 if step_radau:
