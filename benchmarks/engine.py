@@ -119,7 +119,9 @@ def main(argv=None):
     print(f"  fast engine, steady state + window (cached)         {t_fast * 1e3:9.3f} ms   ratio {t_ref / t_fast:7.1f}x")
     print(f"  fast compiled solve_design (solve + all scalars)     {t_core * 1e3:9.3f} ms   ratio {t_ref / t_core:7.1f}x")
     print(f"  simulate() end to end: reference {t_sim_ref * 1e3:.1f} ms, fast {t_sim_fast * 1e3:.2f} ms, ratio {t_sim_ref / t_sim_fast:.1f}x")
-    print(f"  time per step: fast {t_fast / r.stats.nsteps * 1e6:.2f} us, reference {t_ref / r.stats.nsteps * 1e6:.1f} us")
+    n_ref_ss = run_periodic(d, ref, p).stats.nsteps
+    print(f"  time per step: fast {t_fast / r.stats.nsteps * 1e6:.2f} us ({r.stats.nsteps} steps), "
+          f"reference {t_ref / n_ref_ss * 1e6:.1f} us ({n_ref_ss} steps)")
 
     # ---- the baseline: solve_ivp with a Python right-hand side (numba disabled), and the
     # paper's procedure (march a fixed ten revolutions); every engine on the same work

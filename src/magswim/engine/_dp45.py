@@ -6,8 +6,10 @@ exponent -1/5, the same initial-step selection and the same quartic dense
 output), and scipy's ``solve_ivp`` event handling (sign change of the event
 function between step ends, root by Brent's method on the dense output with
 xtol = rtol = 4 eps, the first terminal event ends the segment). With the same
-tolerances it follows the reference engine's step sequence to round-off, so the
-two engines agree to far better than the tolerance.
+tolerances and ``stiff=False`` it follows the reference engine's step sequence to
+round-off, so the two engines agree to far better than the tolerance. With
+``stiff=True`` (the default of the fast engine) the resting part of each wall
+contact is stepped with Radau IIA (:mod:`magswim.engine._radau`), see :func:`advance`.
 
 Every right-hand side, event function and mode rule is the model's own compiled
 kernel (:mod:`magswim.physics.model`); nothing of the physics is restated here.

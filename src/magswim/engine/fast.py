@@ -1,10 +1,11 @@
-"""The fast engine: the reference engine's algorithm, compiled with numba.
+"""The fast engine: the reference engine's algorithm, compiled with numba, stiff-stable at the wall.
 
 :class:`FastEngine` implements :meth:`Engine.advance` with the compiled
 Dormand-Prince 5(4) of :mod:`magswim.engine._dp45` (scipy's RK45 error control,
-dense output and event location, mirrored step for step), calling the model's own
-kernels. The whole periodic-steady-state run and the batch path are compiled as
-well (:mod:`magswim.engine._periodic`).
+dense output and event location), and, once the impact transient of a wall contact
+has decayed, Radau IIA for the resting flap (:mod:`magswim.engine._radau`), calling
+the model's own kernels. The whole periodic-steady-state run and the batch path are
+compiled as well (:mod:`magswim.engine._periodic`).
 """
 
 from __future__ import annotations
