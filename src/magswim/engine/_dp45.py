@@ -297,9 +297,11 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     [, steps taken in contact mode [, Radau steps, their evaluations, Radau steps discarded for an event]].
     stiff: once the impact transient of a contact segment has decayed (a Dormand-Prince step
     accepted with h C_c / m-bar > SWITCH_HC), step the rest of the segment with Radau IIA
-    (:mod:`magswim.engine._radau`); a Radau step across which a watched event changes sign is
-    discarded and the segment finishes with Dormand-Prince steps, which locate the event as the
-    reference does. stiff=False: scipy's RK45 throughout, step for step.
+    (:mod:`magswim.engine._radau`). When a watched event changes sign across a Radau step, its
+    root is found on the step's quintic Hermite and the step is retaken to end there; should
+    that retaken step fail (Newton or error test), the step is discarded and the segment
+    finishes with Dormand-Prince steps, which locate the event as the reference does.
+    stiff=False: scipy's RK45 throughout, step for step.
     Returns (t_reached, contact, h, n_event, stopped, status, nfev, nsteps, nrejected).
     """
     n = NS
