@@ -19,8 +19,10 @@ def _designs(prototype, engine="fast"):
     ]
 
 
-def test_batch_scalars_equal_simulate(prototype):
-    designs = _designs(prototype)
+@pytest.mark.parametrize("stepper", ["radau", "dopri5"])
+def test_batch_scalars_equal_simulate(prototype, stepper):
+    """Either contact stepper (solver.contact_stepper) is honoured alike by the batch and simulate()."""
+    designs = [d.with_changes({"solver.contact_stepper": stepper}) for d in _designs(prototype)]
     ds = simulate_many(designs, n_workers=2)
     assert set(SCALARS) <= set(ds.data_vars) and ds.sizes["design"] == len(designs)
     for i, d in enumerate(designs):
@@ -75,3 +77,14 @@ def test_mixed_engines_in_one_batch(prototype):
 def test_empty_batch():
     ds = simulate_many([])
     assert ds.sizes["design"] == 0
+
+
+def test_contact_stepper_selects_the_step_sequence(prototype):
+    """'dopri5' is scipy's RK45 step for step (the reference's step count); 'radau' takes fewer steps."""
+    d = prototype.with_changes({"contact.damping": 4.22})
+    ref = magswim.simulate(d, engine="reference")
+    dp = magswim.simulate(d.with_changes({"solver.contact_stepper": "dopri5"}))
+    ra = magswim.simulate(d.with_changes({"solver.contact_stepper": "radau"}))
+    assert dp.solver["nsteps"] == ref.solver["nsteps"]
+    assert ra.solver["nsteps"] < 0.7 * ref.solver["nsteps"]
+    assert "Radau" in ra.solver["method"] and "Radau" not in dp.solver["method"]
