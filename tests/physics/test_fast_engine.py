@@ -111,12 +111,16 @@ def _linear_oscillator(prototype, c):
     return p, y0, z
 
 
-def test_order_of_convergence_is_five(prototype):
+@pytest.mark.parametrize("stepper, counts", [("dopri5", (20, 40, 80)), ("radau", (10, 20, 40))])
+def test_order_of_convergence_is_five(prototype, stepper, counts):
+    """Both steppers (Dormand-Prince; the resting-contact Radau IIA) on the damped oscillator with a
+    known solution, fixed steps: the error falls by 2^5 when the step halves."""
+    fixed_steps = _dp45.fixed_steps if stepper == "dopri5" else _radau.fixed_steps
     p, y0, z = _linear_oscillator(prototype, 0.02)
     T = 0.05
     errs = []
-    for n in (20, 40, 80):
-        y = _dp45.fixed_steps(p, y0, 1, 0, 0.0, T, n)
+    for n in counts:
+        y = fixed_steps(p, y0, 1, 0, 0.0, T, n)
         errs.append(abs(y[0] - p[m.P_Z0] - z(T)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(np.abs(orders - 5.0) < 0.5), orders
@@ -250,18 +254,6 @@ def test_engine_registry_and_errors():
         get_engine("rk4", 1e-8)
     with pytest.raises(magswim.DesignError, match="solver.engine"):
         magswim.Design().with_changes({"solver.engine": "turbo"})
-
-
-def test_radau_stepper_is_fifth_order(prototype):
-    """The resting-contact stepper (Radau IIA, 3 stages) on the damped oscillator with a known solution."""
-    p, y0, z = _linear_oscillator(prototype, 0.02)
-    T = 0.05
-    errs = []
-    for n in (10, 20, 40):
-        y = _radau.fixed_steps(p, y0, 1, 0, 0.0, T, n)
-        errs.append(abs(y[0] - p[m.P_Z0] - z(T)))
-    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
-    assert np.all(np.abs(orders - 5.0) < 0.5), orders
 
 
 def test_radau_tableau_is_radau_iia():

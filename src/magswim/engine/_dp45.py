@@ -400,12 +400,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                         t_new = t1
                     hh = t_new - t
                     h_abs = abs(hh)
-                    if r_have_prev:
-                        _radau.extrapolate(t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
-                    else:
-                        for s_ in range(3):
-                            for i in range(n):
-                                Z[s_, i] = 0.0
+                    _radau.start_guess(r_have_prev, t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
                     for i in range(n):
                         sc_v[i] = atol[i] + abs(y[i]) * rtol
                     while True:
@@ -416,12 +411,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                         _radau.jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw)
                         nfev += 2
                         r_jac_current = True
-                        if r_have_prev:
-                            _radau.extrapolate(t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
-                        else:
-                            for s_ in range(3):
-                                for i in range(n):
-                                    Z[s_, i] = 0.0
+                        _radau.start_guess(r_have_prev, t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
                     if not conv:
                         h_abs *= 0.5
                         continue
@@ -513,12 +503,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     h_e = t_e - t
                     if h_e > 0.0:
                         nf_before = nfev
-                        if r_have_prev:
-                            _radau.extrapolate(t, h_e, tp_prev, hp_prev, yp_old, Zp, y, Z)
-                        else:
-                            for s_ in range(3):
-                                for i in range(n):
-                                    Z[s_, i] = 0.0
+                        _radau.start_guess(r_have_prev, t, h_e, tp_prev, hp_prev, yp_old, Zp, y, Z)
                         conv, n_iter, rate = _radau.collocation(t, y, h_e, p, contact, h, J, Z, F, W, sc_v, newton_tol, work)
                         nfev += 3 * n_iter
                         if conv:

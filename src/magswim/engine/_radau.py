@@ -223,6 +223,17 @@ def extrapolate(t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
 
 
 @njit(cache=True, nogil=True)
+def start_guess(have_prev, t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
+    """Newton's start: :func:`extrapolate` from the previous Radau step if there is one, else zero."""
+    if have_prev:
+        extrapolate(t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0)
+    else:
+        for s in range(3):
+            for i in range(NS):
+                Z0[s, i] = 0.0
+
+
+@njit(cache=True, nogil=True)
 def hermite(tt, t_old, hh, y_old, f_old, y_new, f_new, out):
     """(z, z') at tt from the quintic Hermite interpolant of z with z, z' = f[0], z'' = f[1] at
     both step ends (order 6 in z, 5 in z')."""
