@@ -329,3 +329,16 @@ def test_radau_contact_phase_agrees_with_reference(prototype, cc):
                      "flap_dissipation_per_revolution_J", "amplitude_m", "max_penetration_m"):
         assert _rel(a[k], b[k]) < 1e-6, k
     assert rs.stats.nsteps < (0.6 if cc < 10 else 0.35 if cc < 30 else 0.2) * rr.stats.nsteps
+
+
+def test_radau_is_accurate_where_the_explicit_steps_pile_up(prototype):
+    """C_c = 5000 N s/m (C_c/m-bar ~ 2.6e7 1/s): scipy's RK45 needs ~4e5 steps at its stability limit
+    and its error accumulates; the Radau default at rtol 1e-8 (a few hundred steps) agrees with
+    Dormand-Prince at rtol 1e-10 to 2e-7, independent methods converging to the same cycle."""
+    d = prototype.with_changes({"contact.damping": 5000.0})
+    ra = magswim.simulate(d)
+    dp = magswim.simulate(d.with_changes({"solver.contact_stepper": "dopri5", "solver.rtol": 1e-10}))
+    assert ra.status == dp.status == "ok"
+    assert ra.solver["nsteps"] < 1000 < 100_000 < dp.solver["nsteps"]
+    for k in KEYS + ("contact_dissipation_per_revolution_J",):
+        assert _rel(ra.scalars[k], dp.scalars[k]) < 2e-7, k
