@@ -134,6 +134,11 @@ class Solver(Section):
     average_cycles: int = spec_field(1, kind="int", lo=1, lo_open=False, hi=1000, doc="steady cycles averaged over", source="paper Sec. III-C2: the last periods")
     samples_per_period: int = spec_field(400, kind="int", lo=8, lo_open=False, hi=1_000_000, doc="time-series samples per period tau_m", source="assumption")
 
+    @property
+    def stiff_contact(self) -> bool:
+        """True when the fast engine steps the resting contact phase with Radau IIA."""
+        return self.contact_stepper == "radau"
+
 
 SECTIONS: dict[str, type[Section]] = {
     "flap": Flap,

@@ -26,7 +26,7 @@ def get_engine(name: str, rtol: float, **options) -> Engine:
 def engine_for(design) -> Engine:
     """The engine a design's solver section asks for."""
     sol = design.solver
-    return get_engine(sol.engine, sol.rtol, stiff=sol.contact_stepper == "radau")
+    return get_engine(sol.engine, sol.rtol, stiff=sol.stiff_contact)
 
 
 __all__ = ["Advance", "Engine", "EngineStats", "ReferenceEngine", "FastEngine", "ENGINES", "get_engine", "engine_for"]

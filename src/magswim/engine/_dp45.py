@@ -281,6 +281,15 @@ def _make_q(K, Q, n):
             Q[i, c] = acc
 
 
+@njit(cache=True, nogil=True)
+def _clip_step(t, h_abs, t1):
+    """(t_new, h) of a step of size h_abs from t that must not pass t1."""
+    t_new = t + h_abs
+    if t_new - t1 > 0:
+        t_new = t1
+    return t_new, t_new - t
+
+
 #: a Dormand-Prince step accepted in contact with h C_c / m-bar above this is at its stability
 #: limit (DP5's real stability interval ends at -3.3), so the impact transient has decayed below
 #: the tolerance: the rest of the contact segment is stepped with Radau IIA (stiff=True).
@@ -395,33 +404,26 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     if h_abs < min_step:
                         failed = True
                         break
-                    t_new = t + h_abs
-                    if t_new - t1 > 0:
-                        t_new = t1
-                    hh = t_new - t
-                    h_abs = abs(hh)
-                    _radau.start_guess(r_have_prev, t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
-                    for i in range(n):
-                        sc_v[i] = atol[i] + abs(y[i]) * rtol
-                    while True:
-                        conv, n_iter, rate = _radau.collocation(t, y, hh, p, contact, h, J, Z, F, W, sc_v, newton_tol, work)
-                        nfev += 3 * n_iter
-                        if conv or r_jac_current:
-                            break
+                    t_new, hh = _clip_step(t, h_abs, t1)
+                    h_abs = hh
+                    conv, n_iter, rate, err = _radau.attempt(t, y, f, hh, p, contact, h, J, r_have_prev, tp_prev, hp_prev,
+                                                             yp_old, Zp, Z, F, W, sc_v, work, err_v, y_new, rtol, atol,
+                                                             newton_tol)
+                    nfev += 3 * n_iter
+                    if not conv and not r_jac_current:  # slow Newton: a fresh Jacobian, then try again
                         _radau.jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw)
                         nfev += 2
                         r_jac_current = True
-                        _radau.start_guess(r_have_prev, t, hh, tp_prev, hp_prev, yp_old, Zp, y, Z)
+                        conv, n_iter, rate, err = _radau.attempt(t, y, f, hh, p, contact, h, J, r_have_prev, tp_prev,
+                                                                 hp_prev, yp_old, Zp, Z, F, W, sc_v, work, err_v, y_new,
+                                                                 rtol, atol, newton_tol)
+                        nfev += 3 * n_iter
                     if not conv:
                         h_abs *= 0.5
                         continue
-                    for i in range(n):
-                        y_new[i] = y[i] + Z[2, i]
-                    _radau.error_vector(f, Z, hh, J, err_v)
-                    err = _radau.norm_scaled(err_v, y, y_new, rtol, atol)
                     r_safety = 0.9 * (2 * _radau.NEWTON_MAXITER + 1) / (2 * _radau.NEWTON_MAXITER + n_iter)
                     if rejected and err > 1:
-                        _radau.error_refined(t, y, f, Z, hh, J, err_v, p, contact, h, work, fw)
+                        _radau.error_refined(t, y, Z, hh, J, err_v, p, contact, h, work, fw)
                         nfev += 1
                         err = _radau.norm_scaled(err_v, y, y_new, rtol, atol)
                     if err > 1:
@@ -445,11 +447,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     if h_abs < min_step:
                         failed = True
                         break
-                    t_new = t + h_abs
-                    if t_new - t1 > 0:
-                        t_new = t1
-                    hh = t_new - t
-                    h_abs = abs(hh)
+                    t_new, hh = _clip_step(t, h_abs, t1)
+                    h_abs = hh
                     err = rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol)
                     nfev += 6
                     if err < 1:
@@ -503,20 +502,17 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     h_e = t_e - t
                     if h_e > 0.0:
                         nf_before = nfev
-                        _radau.start_guess(r_have_prev, t, h_e, tp_prev, hp_prev, yp_old, Zp, y, Z)
-                        conv, n_iter, rate = _radau.collocation(t, y, h_e, p, contact, h, J, Z, F, W, sc_v, newton_tol, work)
+                        conv, n_iter, rate, err = _radau.attempt(t, y, f, h_e, p, contact, h, J, r_have_prev, tp_prev,
+                                                                 hp_prev, yp_old, Zp, Z, F, W, sc_v, work, err_v, y_new,
+                                                                 rtol, atol, newton_tol)
                         nfev += 3 * n_iter
-                        if conv:
-                            for i in range(n):
-                                y_new[i] = y[i] + Z[2, i]
-                            _radau.error_vector(f, Z, h_e, J, err_v)
-                            if _radau.norm_scaled(err_v, y, y_new, rtol, atol) <= 1.0:
-                                m.rhs(t_e, y_new, p, contact, h, f_new)
-                                nfev += 1
-                                located = True
-                                t_new = t_e
-                                hh = h_e
-                                recompute_jac = False
+                        if conv and err <= 1.0:
+                            m.rhs(t_e, y_new, p, contact, h, f_new)
+                            nfev += 1
+                            located = True
+                            t_new = t_e
+                            hh = h_e
+                            recompute_jac = False
                         n_radau_fev += nfev - nf_before
                 if not located:
                     # discard the step and finish the segment with Dormand-Prince steps, which

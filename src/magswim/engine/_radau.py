@@ -178,7 +178,7 @@ def error_vector(f, Z, hh, J, err):
 
 
 @njit(cache=True, nogil=True)
-def error_refined(t, y, f_unused, Z, hh, J, err, p, contact, h, work, fw):
+def error_refined(t, y, Z, hh, J, err, p, contact, h, work, fw):
     """scipy's second error estimate after a rejection: (mu_real/h I - J)^-1 (f(t, y + err) + Z^T E / h)."""
     for i in range(NS):
         work[i] = y[i] + err[i]
@@ -231,6 +231,24 @@ def start_guess(have_prev, t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
         for s in range(3):
             for i in range(NS):
                 Z0[s, i] = 0.0
+
+
+@njit(cache=True, nogil=True)
+def attempt(t, y, f, hh, p, contact, h, J, have_prev, t_prev, h_prev, y_prev_old, Z_prev, Z, F, W, scale, work, err_v,
+            y_new, rtol, atol, newton_tol):
+    """One try of a step hh from (t, y), f = rhs(t, y), with the current Jacobian J: Newton's start
+    (:func:`start_guess`), the collocation system, y_new = y + Z[2] and the error vector err_v.
+    Returns (converged, Newton iterations, rate, scaled error norm; inf when not converged)."""
+    start_guess(have_prev, t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z)
+    for i in range(NS):
+        scale[i] = atol[i] + abs(y[i]) * rtol
+    conv, n_iter, rate = collocation(t, y, hh, p, contact, h, J, Z, F, W, scale, newton_tol, work)
+    if not conv:
+        return False, n_iter, rate, math.inf
+    for i in range(NS):
+        y_new[i] = y[i] + Z[2, i]
+    error_vector(f, Z, hh, J, err_v)
+    return True, n_iter, rate, norm_scaled(err_v, y, y_new, rtol, atol)
 
 
 @njit(cache=True, nogil=True)

@@ -172,6 +172,6 @@ def design_rows(design, phase0=None, stiff=None):
     q[_periodic.Q_RTOL] = sol.rtol
     q[_periodic.Q_SHOOT] = 1.0
     if stiff is None:
-        stiff = sol.contact_stepper == "radau"
+        stiff = sol.stiff_contact
     q[_periodic.Q_STIFF] = 1.0 if stiff else 0.0
     return p, q
