@@ -3,16 +3,52 @@
 The model is the lumped flap model of Valdastri, Sinibaldi et al., "A Novel
 Magnetic Actuation System for Miniature Swimming Robots" (IEEE T-RO), Sec. III.
 All values are SI inside the package.
+
+The public names resolve lazily (PEP 562): ``import magswim`` is cheap, and
+``magswim.simulate`` imports the engine (numba, xarray, scipy) on first use, so
+that light commands such as ``magswim --help`` and ``magswim info`` stay fast.
 """
 
-from .api import simulate
-from .design import Design, load_design, save_design, update_design_file
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING
+
 from .errors import DesignError, DesignFileError, MagswimError, SimulationError
-from .result import SimulationResult, load_result
 
 __version__ = "0.1.0"
+
+#: public name -> submodule that defines it (imported on first access)
+_LAZY = {
+    "simulate": ".api",
+    "Design": ".design",
+    "load_design": ".design",
+    "save_design": ".design",
+    "update_design_file": ".design",
+    "SimulationResult": ".result",
+    "load_result": ".result",
+}
 
 __all__ = [
     "Design", "DesignError", "DesignFileError", "MagswimError", "SimulationError", "SimulationResult",
     "load_design", "load_result", "save_design", "simulate", "update_design_file", "__version__",
 ]
+
+if TYPE_CHECKING:  # for type checkers and IDEs; never executed
+    from .api import simulate
+    from .design import Design, load_design, save_design, update_design_file
+    from .result import SimulationResult, load_result
+
+
+def __getattr__(name: str):
+    try:
+        module = _LAZY[name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+    value = getattr(importlib.import_module(module, __name__), name)
+    globals()[name] = value  # later look-ups skip __getattr__
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

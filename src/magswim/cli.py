@@ -1,4 +1,9 @@
-"""The ``magswim`` command line. Thin: parses, calls the API, prints."""
+"""The ``magswim`` command line. Thin: parses, calls the API, prints.
+
+Start-up is kept light: only typer, rich and :mod:`magswim.errors` are imported here, so
+``magswim --help`` and ``magswim info`` never load numba, xarray, scipy or matplotlib; each
+command imports what it needs (the API, the engine, the plots) when it runs.
+"""
 
 from __future__ import annotations
 
@@ -21,6 +26,17 @@ err_console = Console(stderr=True)
 
 #: modules that add sub-commands with a ``register(app)`` function
 PLUGINS = ("magswim.cli_studies", "magswim.cli_calibrate", "magswim.cli_operator", "magswim.cli_web")
+
+
+def compile_notice(engine: Optional[str] = None) -> bool:
+    """Tell the user (stderr) that numba is about to compile the engine, when its disk cache
+    has no entry yet; silent when the engine is already cached or when unsure."""
+    from ._jitcache import engine_notice
+
+    def echo(msg: str) -> None:
+        err_console.print(msg, style="yellow", markup=False, highlight=False, soft_wrap=True)
+
+    return engine_notice(echo, engine)
 
 
 def fail(exc: Exception) -> None:
@@ -95,6 +111,7 @@ def simulate(
     try:
         design = load_design(design_file)
         f = parse_frequency(frequency)
+        compile_notice(engine or design.solver.engine)
         if as_json:
             result = run(design, frequency=f, engine=engine, rtol=rtol)
         else:

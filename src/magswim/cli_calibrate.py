@@ -23,6 +23,12 @@ def _consoles():
     return out_console, err_console
 
 
+def _compile_notice(engine=None):
+    from .cli import compile_notice
+
+    compile_notice(engine)
+
+
 def _fail(exc: Exception):
     """Print ``error: ...`` (exit 2) like :func:`magswim.cli.fail`, with the message taken literally
     (messages here contain units in brackets, e.g. 'distance [mm]', which rich would read as markup)."""
@@ -117,6 +123,7 @@ def drag_cmd(
             raise CalibrationError(f"--bracket: must be two numbers lo,hi (e.g. 0.05,3); instead received {bracket!r}") from None
         if len(br) != 2:
             raise CalibrationError(f"--bracket: must be two numbers lo,hi (e.g. 0.05,3); instead received {bracket!r}")
+        _compile_notice(engine or design.solver.engine)
         _out, err = _consoles()
         with err.status("solving the model for C_d..."):
             cal = calibrate_drag(design, frequency, amplitude, measured=measured, bracket=br,
@@ -161,6 +168,8 @@ def body_drag_cmd(
 
     try:
         design = _load(design_file)
+        if thrust is None:  # the model's thrust: one simulation
+            _compile_notice(engine or design.solver.engine)
         cal = body_drag_from_speed(design, frequency, speed, thrust=thrust, engine=engine)
         _finish(cal, design_file, write, report, "body_drag_calibration")
     except MagswimError as exc:

@@ -18,6 +18,12 @@ def _consoles():
     return out_console, err_console
 
 
+def _compile_notice(engine=None):
+    from .cli import compile_notice
+
+    compile_notice(engine)
+
+
 def _fail(exc: Exception):
     from .cli import fail
 
@@ -70,6 +76,7 @@ def sweep_cmd(
     except MagswimError as exc:
         _fail(exc)
     out = out or Path(f"{design_file.stem}-sweep.nc")
+    _compile_notice(design.solver.engine)
     bar = _progress_bar(err_console, f"sweep {plan.n_points} points")
     t0 = time.perf_counter()
     try:
@@ -105,6 +112,7 @@ def figures_cmd(
         design = F.prototype_design() if design_file is None else F.load_design(design_file)
         df = None if step is None else parse_quantity(step, "Hz", "--step", example="0.25Hz")
         names = F.check_names(only)
+        _compile_notice(design.solver.engine)
         with err_console.status("solving the designs behind the figures..."):
             figs = F.all_figures(design, names=names, frequency_step=df, n_workers=workers)
     except MagswimError as exc:
@@ -135,6 +143,7 @@ def animate_cmd(
 
         check_animation_args(out, frames, periods, fps)
         design = load_design(design_file)
+        _compile_notice(design.solver.engine)
         with err_console.status("solving to the periodic steady state..."):
             result = simulate(design, frequency=parse_frequency(frequency))
         if not result.timeseries.sizes:

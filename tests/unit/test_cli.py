@@ -1,7 +1,12 @@
 """The command line: simulate and info, as a user runs them."""
 
 import json
+import subprocess
+import sys
+import textwrap
+from pathlib import Path
 
+import pytest
 from typer.testing import CliRunner
 
 from magswim.cli import app
@@ -47,3 +52,198 @@ def test_bad_frequency_and_bad_file(tmp_path, example_path):
     res = runner.invoke(app, ["info", str(bad)])
     assert res.exit_code == 2
     assert "flap.length" in res.output and "a length" in res.output
+
+
+# ------------------------------------------------------------------ start-up: what each command imports
+# Asserted on the modules imported, not on seconds (the test machines are shared and noisy).
+
+ROOT = Path(__file__).resolve().parents[2]
+
+#: never needed to print help (numba, xarray, scipy, matplotlib: the issue; numpy, pint, dask: they follow)
+NOT_FOR_HELP = ("numba", "xarray", "matplotlib", "scipy", "numpy", "pint", "dask", "pandas")
+#: the parts of scipy the engine uses; ``import pint`` itself imports the bare ``scipy`` package
+#: (pint/compat.py: ``import scipy``), which loads none of these
+SCIPY_ENGINE = ("scipy.optimize", "scipy.integrate", "scipy.interpolate", "scipy.linalg", "scipy.sparse",
+                "scipy.signal", "scipy.stats")
+
+
+def _modules_after(argv, *, check=True):
+    """Run ``magswim <argv>`` through ``magswim.cli.main`` in a fresh interpreter; the modules it imported."""
+    code = textwrap.dedent(f"""
+        import json, sys
+        from magswim.cli import main
+        sys.argv = ["magswim", *{list(argv)!r}]
+        try:
+            main()
+        except SystemExit as exc:
+            code = exc.code
+        else:
+            code = 0
+        print("\\nMODULES=" + json.dumps({{"exit": code, "modules": sorted(sys.modules)}}))
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("MODULES=")][-1]
+    out = json.loads(line[len("MODULES="):])
+    if check:
+        assert out["exit"] in (0, None), proc.stdout + proc.stderr
+    return set(out["modules"])
+
+
+def _loaded(modules, names):
+    return sorted(n for n in names if n in modules)
+
+
+def test_help_imports_nothing_heavy():
+    for argv in (["--help"], ["calibrate", "--help"], ["sweep", "--help"], ["simulate", "--help"]):
+        mods = _modules_after(argv)
+        assert "magswim.cli" in mods
+        assert _loaded(mods, NOT_FOR_HELP) == [], argv
+        assert _loaded(mods, ("magswim.api", "magswim.engine", "magswim.batch", "magswim.result",
+                              "magswim.studies", "magswim.viz", "magswim.physics")) == [], argv
+
+
+def test_info_imports_no_xarray_matplotlib_or_engine(example_path):
+    mods = _modules_after(["info", str(example_path)])
+    assert "magswim.design" in mods  # it did load the design
+    assert _loaded(mods, ("xarray", "matplotlib", "magswim.api", "magswim.engine", "magswim.batch",
+                          "magswim.result", "magswim.studies", "magswim.viz", *SCIPY_ENGINE)) == []
+
+
+@pytest.mark.xfail(strict=False, reason="Design.derived imports magswim.physics.beam/fluid/thrust for plain-Python "
+                   "formulas, and physics/_jit.py imports numba at module level (outside the CLI)")
+def test_info_does_not_import_numba(example_path):
+    assert "numba" not in _modules_after(["info", str(example_path)])
+
+
+def test_package_names_resolve_lazily():
+    code = textwrap.dedent("""
+        import sys, magswim
+        assert magswim.__version__ and issubclass(magswim.DesignError, magswim.MagswimError)
+        names = dir(magswim)
+        assert set(magswim.__all__) <= set(names), names
+        heavy = [m for m in ("numba", "xarray", "scipy", "matplotlib", "numpy", "pint") if m in sys.modules]
+        assert heavy == [], heavy
+        from magswim import load_design, Design
+        from magswim.design import Design as D2
+        assert Design is D2 and magswim.load_design is load_design
+        try:
+            magswim.no_such_name
+        except AttributeError as exc:
+            assert "no_such_name" in str(exc)
+        else:
+            raise AssertionError("no AttributeError")
+    """)
+    proc = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_public_names_are_the_real_objects():
+    import magswim
+    from magswim.api import simulate
+    from magswim.result import SimulationResult, load_result
+
+    assert magswim.simulate is simulate
+    assert magswim.SimulationResult is SimulationResult and magswim.load_result is load_result
+
+
+# ------------------------------------------------------------------ the compile notice
+
+JITMOD = '''
+import numba
+
+
+@numba.njit(cache=True)
+def add(a, b):
+    return a + b {extra}
+'''
+
+PROBE = '''
+import importlib, json, sys
+sys.path.insert(0, sys.argv[1])
+mod = importlib.import_module("jitmod_probe")
+from magswim._jitcache import needs_compile
+before = needs_compile([mod.add])
+after = None
+if sys.argv[2] == "call":
+    assert mod.add(1.0, 2.0) == 3.0
+    after = needs_compile([mod.add])
+print("RESULT=" + json.dumps([before, after]))
+'''
+
+
+def _probe(tmp_path, action):
+    import os
+
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"))
+    env.pop("NUMBA_DISABLE_JIT", None)
+    proc = subprocess.run([sys.executable, "-c", PROBE, str(tmp_path), action], cwd=ROOT, env=env,
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT=")][-1]
+    return tuple(json.loads(line[len("RESULT="):]))
+
+
+def test_needs_compile_follows_the_disk_cache(tmp_path):
+    src = tmp_path / "jitmod_probe.py"
+    src.write_text(JITMOD.format(extra=""))
+    assert _probe(tmp_path, "look") == (True, None)    # nothing cached yet
+    assert _probe(tmp_path, "call") == (True, False)   # compiles (and caches); then compiled in-process
+    assert _probe(tmp_path, "look") == (False, None)   # a second process finds the cache
+    src.write_text(JITMOD.format(extra="+ 0.0"))       # the source changed: the cache is stale
+    assert _probe(tmp_path, "look") == (True, None)
+    assert _probe(tmp_path, "call") == (True, False)
+    assert _probe(tmp_path, "look") == (False, None)
+
+
+def test_needs_compile_is_fail_safe():
+    import numba
+
+    from magswim._jitcache import compile_notice, needs_compile
+
+    def plain(x):
+        return x
+
+    uncached = numba.njit(lambda x: x + 1)  # no cache=True: numba's NullCache, nothing to look at
+    assert needs_compile([]) is False
+    assert needs_compile([plain, object(), None, uncached]) is False
+    said = []
+    assert compile_notice([plain, uncached], said.append) is False and said == []
+
+    def broken():
+        raise RuntimeError("boom")
+        yield
+
+    assert compile_notice(broken(), said.append) is False and said == []
+
+
+def test_simulate_prints_the_compile_notice_only_when_compiling(tmp_path, example_path, monkeypatch):
+    import magswim._jitcache as J
+    import magswim.engine as E
+
+    monkeypatch.setattr(E, "entry_points", lambda: [], raising=False)
+    args = ["simulate", str(example_path), "--out", str(tmp_path), "--json", "--no-plot"]
+
+    monkeypatch.setattr(J, "needs_compile", lambda ds: True)
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert "compiling the engine (once" in res.stderr and "disk cache" in res.stderr
+    assert json.loads(res.stdout)["frequency_Hz"] == 4.0  # the notice stays off stdout
+
+    monkeypatch.setattr(J, "needs_compile", lambda ds: False)
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert "compiling" not in res.stderr
+
+
+def test_compile_notice_skipped_without_entry_points_or_for_reference(monkeypatch):
+    import magswim._jitcache as J
+    import magswim.engine as E
+
+    said = []
+    monkeypatch.setattr(J, "needs_compile", lambda ds: True)
+    monkeypatch.delattr(E, "entry_points", raising=False)
+    assert J.engine_notice(said.append) is False and said == []
+    monkeypatch.setattr(E, "entry_points", lambda: [], raising=False)
+    assert J.engine_notice(said.append, "reference") is False and said == []
+    assert J.engine_notice(said.append, "fast") is True and len(said) == 1
