@@ -4,26 +4,26 @@ from __future__ import annotations
 
 import time
 
-from .analysis.contact_rule import choose_contact_damping
-from .analysis.outputs import compute_outputs
-from .analysis.steady import run_periodic
+from .analysis import pipeline as pl
+from .analysis.outputs import timeseries
 from .design import Design
-from .engine import engine_for
+from .engine import entry_points as _engine_entry_points
+from .engine import get_engine
 from .physics import model as m
 from .result import SimulationResult
 
 
-def resolve_contact(design: Design, engine, phase0: float):
-    """The C_c to use: the design's value, or the paper's rule when it is 'auto'."""
-    if design.contact.damping == "auto":
-        rule = choose_contact_damping(design, engine, phase0)
-        return rule.damping, rule
-    return float(design.contact.damping), None
+def entry_points() -> list:
+    """The top-level compiled functions ``simulate`` calls (to tell whether compiling is needed)."""
+    return [pl.solve_design, *_engine_entry_points()]
 
 
 def initial_phase(design: Design) -> float:
+    """The rotor angle of magnet 0 at t = 0 [rad]: the design's, or the automatic one."""
     if design.drive.initial_phase == "auto":
-        return m.auto_initial_phase(m.pack_parameters(design, 0.0, 0.0))
+        from .analysis.frozen import initial_phase as auto
+
+        return float(auto(m.pack_parameters(design, 0.0, 0.0)))
     return float(design.drive.initial_phase)
 
 
@@ -32,7 +32,8 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
     """Solve the paper's flap model for ``design`` to its periodic steady state.
 
     Keywords override the design: ``engine`` ("fast", the default, or "reference"), ``frequency``
-    (Hz, or a string with units such as ``"5.2 Hz"``), ``rtol``.
+    (Hz, or a string with units such as ``"5.2 Hz"``), ``rtol``. The time series
+    (``result.timeseries``) is built from the window's samples when it is first used.
     """
     changes = {}
     if frequency is not None:
@@ -44,23 +45,20 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
     if changes:
         design = design.with_changes(changes)
     t_start = time.perf_counter()
-    eng = engine_for(design)
-    phase0 = initial_phase(design)
-    cc, rule = resolve_contact(design, eng, phase0)
-    p = m.pack_parameters(design, cc, phase0)
-    run = run_periodic(design, eng, p)
+    eng = get_engine(design.solver.engine)
+    s = pl.solve(design, eng)
     solver = {
-        "engine": eng.name, "method": getattr(eng, "method", "RK45 (Dormand-Prince 5(4))"), "rtol": design.solver.rtol,
-        "steady_path": run.stats.extra.get("steady_path", "march"),
-        "nfev": run.stats.nfev, "nsteps": run.stats.nsteps, "nevents": run.stats.nevents,
-        "contact_rule_solves": rule.solves if rule else 0,
+        "engine": eng.name, "method": eng.describe(design.solver.contact_stepper), "rtol": design.solver.rtol,
+        "steady_path": "shooting" if int(s.stat(pl.Stats.PATH)) == pl.PATH_SHOOTING else "march",
+        "nfev": int(s.stat(pl.Stats.NFEV)), "nsteps": int(s.stat(pl.Stats.NSTEPS)),
+        "nevents": int(s.stat(pl.Stats.N_EVENTS)), "contact_rule_solves": int(s.stat(pl.Stats.CC_SOLVES)),
     }
-    if run.status in ("penetrated", "failed", "stopped") or len(run.sample_t) == 0:
+    solved = s.status in ("ok", "not_periodic") and s.solved
+    if solved:
+        series = lambda: timeseries(s.p, s.window_t, s.window_zzd)  # noqa: E731 (built when first used)
+    else:
         import xarray as xr
 
-        solver["wall_time_s"] = time.perf_counter() - t_start
-        return SimulationResult(design, {"frequency_Hz": design.drive.frequency, "contact_damping_Ns_per_m": cc}, xr.Dataset(),
-                                run.status, run.message, False, solver)
-    scalars, ds = compute_outputs(design, run, cc)
+        series = xr.Dataset
     solver["wall_time_s"] = time.perf_counter() - t_start
-    return SimulationResult(design, scalars, ds, run.status, run.message, run.steady, solver)
+    return SimulationResult(design, s.scalars, series, s.status, s.message, s.steady and solved, solver)

@@ -5,8 +5,9 @@ variable, and a ``status``/``message`` per design: a failing design never sinks
 the batch.
 
 Designs whose ``solver.engine`` is "fast" (the default) are solved in one
-compiled call (:func:`magswim.engine._periodic.solve_batch`: C_c rule when
-'auto', periodic steady state, window, scalars), in parallel on numba threads.
+compiled call (:func:`magswim.analysis.pipeline.solve_batch`: C_c rule when
+'auto', each design starting from its neighbour's C_c, periodic steady state, window,
+scalars), in parallel on numba threads.
 Designs that ask for the "reference" engine are solved one by one with
 :func:`magswim.simulate` (in a process pool when ``n_workers`` > 1).
 """
@@ -36,38 +37,20 @@ def _solve_one(design: Design) -> tuple[dict, str, str]:
         return {}, "failed", f"{type(exc).__name__}: {exc}"
 
 
-def _status_message(code: int, stats: np.ndarray, sc: np.ndarray, design: Design) -> tuple[str, str]:
-    from .engine import _periodic as pr
-
-    n, cycle = int(stats[1]), int(stats[2])
-    if code == pr.DS_OK:
-        return "ok", f"periodic steady state (cycle of {cycle} period(s)) after {n} periods"
-    if code == pr.DS_NOT_PERIODIC:
-        return "not_periodic", f"no periodic steady state within solver.max_periods = {design.solver.max_periods}"
-    if code == pr.DS_PENETRATED:
-        return "penetrated", "the flap magnet went through the wall (below z0 - delta_c): raise contact.damping"
-    if code == pr.DS_STOPPED:
-        return "stopped", "stopped at the first penetration beyond the tolerance"
-    if code == pr.DS_NO_CC:
-        return "failed", "RuntimeError: contact.damping: no C_c prevents penetration (contact rule)"
-    if code == pr.DS_EVENTS:
-        return "failed", "too many events in one run (event buffer full)"
-    return "failed", "integration failed (step size too small)"
-
-
 def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: int,
                progress: Callable[[int], None] | None, done: list[int]) -> None:
     """Solve designs[idx] with the compiled batch; fill results[i]."""
     import numba
 
-    from .engine import _periodic as pr
-    from .engine.fast import design_rows
+    from .analysis import pipeline as pl
+    from .analysis.outputs import N_SC, SC, scalars_from_row
+    from .engine import describe
 
     rows = []
     good = []
     for i in idx:
         try:
-            rows.append(design_rows(designs[i]))
+            rows.append((pl.parameters(designs[i]), pl.settings(designs[i])))
             good.append(i)
         except Exception as exc:  # bad design: report it, keep the others
             results[i] = ({}, "failed", f"{type(exc).__name__}: {exc}")
@@ -79,8 +62,8 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     for k, (p, _q) in enumerate(rows):
         P[k, :p.shape[0]] = p
     Q = np.array([q for _p, q in rows])
-    SC = np.full((len(good), pr.N_SC), np.nan)
-    ST = np.zeros((len(good), 8))
+    SC_ = np.full((len(good), N_SC), np.nan)
+    ST = np.zeros((len(good), pl.N_STATS))
     threads = max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS))
     chunk = len(good) if progress is None else max(4 * threads, -(-len(good) // 20))
     old = numba.get_num_threads()
@@ -88,18 +71,14 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
         numba.set_num_threads(threads)
         for a in range(0, len(good), chunk):
             b = min(len(good), a + chunk)
-            if threads == 1:
-                pr.solve_batch_serial(P[a:b], Q[a:b], 16384, SC[a:b], ST[a:b])
-            else:
-                pr.solve_batch(P[a:b], Q[a:b], 16384, SC[a:b], ST[a:b])
+            solve = pl.solve_batch_serial if threads == 1 else pl.solve_batch
+            solve(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True)
             for k in range(a, b):
                 i = good[k]
-                status, message = _status_message(int(ST[k, 0]), ST[k], SC[k], designs[i])
-                sc = {name: float(v) for name, v in zip(_SCALAR_NAMES, SC[k]) if not np.isnan(v)}
-                for name in ("periods_to_steady_state", "cycle_periods"):
-                    if name in sc:
-                        sc[name] = int(sc[name])
-                results[i] = (sc, status, message)
+                st = ST[k]
+                results[i] = (scalars_from_row(SC_[k]), *describe(
+                    int(st[pl.Stats.STATUS]), cycle=int(st[pl.Stats.CYCLE]), periods=int(st[pl.Stats.PERIODS]),
+                    max_periods=designs[i].solver.max_periods, damping=SC_[k, SC.contact_damping_Ns_per_m]))
             done[0] += b - a
             if progress:
                 progress(done[0])

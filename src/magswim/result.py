@@ -10,7 +10,6 @@ from __future__ import annotations
 import io
 import json
 import math
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -22,21 +21,36 @@ from .design.io import design_to_toml
 from .errors import MagswimError
 
 
-@dataclass
 class SimulationResult:
-    design: Design
-    scalars: dict[str, float]
-    timeseries: xr.Dataset
-    status: str  # "ok", "not_periodic", "penetrated", "failed"
-    message: str
-    steady_state_reached: bool
-    solver: dict[str, Any] = field(default_factory=dict)
+    """Design, scalar outputs (SI, named with their unit), status and message, solver record,
+    and the window's time series (``timeseries``, an xarray.Dataset built when first used).
+
+    ``timeseries`` may be given as a Dataset or as a function that returns one."""
+
+    def __init__(self, design: Design, scalars: dict[str, float], timeseries: Any, status: str, message: str,
+                 steady_state_reached: bool, solver: dict[str, Any] | None = None):
+        self.design = design
+        self.scalars = scalars
+        self._timeseries = timeseries
+        self.status = status  # "ok", "not_periodic", "penetrated", "stopped", "failed"
+        self.message = message
+        self.steady_state_reached = steady_state_reached
+        self.solver = solver if solver is not None else {}
+
+    @property
+    def timeseries(self) -> xr.Dataset:
+        if callable(self._timeseries) and not isinstance(self._timeseries, xr.Dataset):
+            self._timeseries = self._timeseries()
+        return self._timeseries
 
     def __getattr__(self, name):
         scalars = self.__dict__.get("scalars", {})
         if name in scalars:
             return scalars[name]
         raise AttributeError(name)
+
+    def __repr__(self) -> str:
+        return f"SimulationResult({self.design.name!r}, status={self.status!r}, {len(self.scalars)} scalars)"
 
     @property
     def ok(self) -> bool:

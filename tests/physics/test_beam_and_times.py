@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from magswim.engine.reference import ReferenceEngine
 from magswim.physics import beam, model
 
 

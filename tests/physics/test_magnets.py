@@ -5,6 +5,7 @@ import math
 import numpy as np
 import pytest
 
+from magswim.analysis.frozen import frozen_robot_energy, frozen_torque_series
 from magswim.physics import magnets as mg
 from magswim.physics import model
 
@@ -77,17 +78,17 @@ def test_rotor_torque_complete_is_minus_dU_dphi_and_force_minus_dU_dz(prototype)
 def test_paper_torque_misses_the_couples(prototype):
     """Eq. (10) alone is not -dU/dphi: the couples on the rotor dipoles matter."""
     p = _p(prototype)
-    res = model.frozen_torque_series(np.array([-0.3]), p)
+    res = frozen_torque_series(np.array([-0.3]), p)
     assert abs(res[0, 1] - res[0, 2]) > 0.05 * abs(res[0, 2])
 
 
 def test_frozen_torque_is_odd_and_conservative(prototype):
     p = _p(prototype)
     phi = np.linspace(0.01, math.pi / 4, 50)
-    a = model.frozen_torque_series(phi, p)
-    b = model.frozen_torque_series(-phi, p)
+    a = frozen_torque_series(phi, p)
+    b = frozen_torque_series(-phi, p)
     np.testing.assert_allclose(a[:, 1], -b[:, 1], rtol=1e-10, atol=1e-18)
-    full = model.frozen_torque_series((np.arange(4000) + 0.5) * 2 * math.pi / 4000, p)
+    full = frozen_torque_series((np.arange(4000) + 0.5) * 2 * math.pi / 4000, p)
     assert abs(full[:, 2].mean()) < 1e-9 * np.abs(full[:, 2]).max()
 
 

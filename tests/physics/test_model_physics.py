@@ -7,6 +7,7 @@ from scipy.integrate import trapezoid
 import pytest
 
 import magswim
+from magswim.analysis.frozen import frozen_robot_energy, frozen_torque_series
 from magswim.physics import model
 
 
@@ -144,14 +145,14 @@ def test_frozen_robot_energy(prototype):
 
     p = model.pack_parameters(prototype, 1.0, 0.0)
     e_flap = frozen_outputs(p)[3]
-    assert model.frozen_robot_energy(p, 4, e_flap) == 4 * e_flap
+    assert frozen_robot_energy(p, 4, e_flap) == 4 * e_flap
     d2 = prototype.with_changes({"rotor.n_magnets": 2})
     p2 = model.pack_parameters(d2, 1.0, 0.0)
     e2 = frozen_outputs(p2)[3]
-    e_robot = model.frozen_robot_energy(p2, 4, e2)
+    e_robot = frozen_robot_energy(p2, 4, e2)
     assert 0 < e_robot < 4 * e2
     n = 4000
     phi = (np.arange(n) + 0.5) * 2 * math.pi / n
-    tot = sum(model.frozen_torque_series(phi - 2 * math.pi * j / 4, p2)[:, 1] for j in range(4))
+    tot = sum(frozen_torque_series(phi - 2 * math.pi * j / 4, p2)[:, 1] for j in range(4))
     assert abs(tot.mean()) < 1e-9 * np.abs(tot).max()
     assert e_robot == pytest.approx(np.maximum(-tot, 0).sum() * 2 * math.pi / n, rel=1e-4)

@@ -1,4 +1,4 @@
-"""simulate_many: the compiled batch path gives compute_outputs' scalars, per-design status, progress."""
+"""simulate_many: the compiled batch gives simulate()'s scalars, per-design status, progress."""
 
 import numpy as np
 import pytest

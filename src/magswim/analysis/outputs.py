@@ -1,162 +1,160 @@
-"""Scalar outputs and time series of a steady run (Sec. III-C): thrust, torque,
-absorbed power and energy, beats per minute, amplitude, penetration.
+"""The one table of outputs: every scalar and every time-series variable, with its unit and
+meaning. It feeds the packed layout the compiled pipeline writes (:class:`SC`), ``SCALARS``,
+the netCDF attributes, the CSV headers, the CLI table (``label``/``display``) and JSON.
 
-Averages come from the running integrals of the state over whole steady cycles,
-so they are as accurate as the integration; peaks come from the samples.
+Averages come from running integrals of the state over whole steady cycles, so they are as
+accurate as the integration; peaks come from the samples (Sec. III-C). The time series is built
+from the window's samples only when it is asked for (:func:`timeseries`).
 """
 
 from __future__ import annotations
 
 import math
+from enum import IntEnum
+from typing import NamedTuple
 
 import numpy as np
-import xarray as xr
 
-from ..physics import model as m
-from .steady import PeriodicRun, count_beats
 
-#: name -> (unit, description) of every scalar output; the name carries the SI unit.
-SCALARS = {
-    "frequency_Hz": ("Hz", "spindle frequency f"),
-    "thrust_per_flap_N": ("N", "mean propulsive thrust of one flap, eq. (9), positive along -x"),
-    "thrust_total_N": ("N", "mean thrust of all flaps (n_flaps x per flap; no flap-flap interaction)"),
-    "energy_per_revolution_per_flap_J": ("J", "energy absorbed by the spindle per revolution for one flap, eqs. (10, 12)"),
-    "energy_per_revolution_robot_J": ("J", "the same for the robot: Heaviside of eq. (12) applied to the summed torque of all flaps"),
-    "mean_absorbed_power_per_flap_W": ("W", "mean absorbed power, one flap"),
-    "peak_absorbed_power_per_flap_W": ("W", "peak absorbed power, one flap"),
-    "peak_torque_moving_Nm": ("N*m", "peak MR (resisting) torque, flap moving, eq. (10)"),
-    "mean_torque_moving_Nm": ("N*m", "mean MR torque (paper's eq. 10), flap moving; negative resists"),
-    "peak_torque_complete_Nm": ("N*m", "peak resisting torque including the couples on the rotor dipoles"),
-    "motor_work_per_revolution_per_flap_J": ("J", "net motor work per revolution with the complete torque (= flap dissipation)"),
-    "motor_work_per_revolution_paper_torque_per_flap_J": ("J", "net motor work per revolution with the paper's torque (10)"),
-    "flap_dissipation_per_revolution_J": ("J", "energy dissipated by fluid and contact per revolution, one flap"),
-    "magnetic_work_per_revolution_J": ("J", "work of F_m on the flap per revolution"),
-    "contact_dissipation_per_revolution_J": ("J", "energy dissipated by the contact damper per revolution"),
-    "peak_torque_frozen_Nm": ("N*m", "peak MR torque with the flap frozen at rest (Fig. 7)"),
-    "energy_per_revolution_frozen_per_flap_J": ("J", "absorbed energy per revolution, flap frozen"),
-    "peak_absorbed_power_frozen_W": ("W", "peak absorbed power, flap frozen"),
-    "beats_per_minute": ("1/min", "wall contacts per minute, counted as the paper counts beats"),
-    "amplitude_m": ("m", "peak-to-peak excursion of the flap magnet z"),
-    "max_deflection_m": ("m", "largest deflection z - z0 at the magnet"),
-    "tip_amplitude_m": ("m", "peak-to-peak tip displacement"),
-    "max_penetration_m": ("m", "deepest excursion below the wall z0 during the run"),
-    "contact_damping_Ns_per_m": ("N*s/m", "contact damping C_c used"),
-    "initial_phase_rad": ("rad", "rotor angle of the approaching magnet at t = 0"),
-    "periods_to_steady_state": ("1", "flapping periods integrated before the steady cycle was found"),
-    "cycle_periods": ("1", "periods tau_m per steady cycle"),
-    "tau_m_s": ("s", "flapping period 1/(N_m f)"),
-    "tau_p_s": ("s", "beam time l/sqrt(E/rho)"),
-    "reynolds_estimate": ("1", "the paper's Reynolds estimate"),
-    "energy_per_revolution_frozen_robot_J": ("J", "absorbed energy per revolution, every flap frozen, Heaviside on the summed torque"),
+class Output(NamedTuple):
+    name: str  # carries the SI unit
+    unit: str  # SI unit (pint syntax)
+    description: str
+    label: str | None = None  # shown in the CLI's summary table when set
+    display: str | None = None  # display unit of the CLI table (pint syntax); None: the SI unit
+
+
+#: every scalar output, in the order of the packed layout :class:`SC`
+OUTPUTS = (
+    Output("frequency_Hz", "Hz", "spindle frequency f", "spindle frequency", "Hz"),
+    Output("thrust_per_flap_N", "N", "mean propulsive thrust of one flap, eq. (9), positive along -x",
+           "mean thrust, one flap", "mN"),
+    Output("thrust_total_N", "N", "mean thrust of all flaps (n_flaps x per flap; no flap-flap interaction)",
+           "mean thrust, all flaps", "mN"),
+    Output("energy_per_revolution_per_flap_J", "J", "energy absorbed by the spindle per revolution for one flap, eqs. (10, 12)",
+           "absorbed energy / revolution, one flap", "mJ"),
+    Output("energy_per_revolution_robot_J", "J",
+           "the same for the robot: Heaviside of eq. (12) applied to the summed torque of all flaps",
+           "absorbed energy / revolution, robot", "mJ"),
+    Output("mean_absorbed_power_per_flap_W", "W", "mean absorbed power, one flap", "mean absorbed power, one flap", "mW"),
+    Output("peak_absorbed_power_per_flap_W", "W", "peak absorbed power, one flap"),
+    Output("peak_torque_moving_Nm", "N*m", "peak MR (resisting) torque, flap moving, eq. (10)",
+           "peak MR torque, flap moving (Fig. 8)", "mN*m"),
+    Output("mean_torque_moving_Nm", "N*m", "mean MR torque (paper's eq. 10), flap moving; negative resists"),
+    Output("peak_torque_complete_Nm", "N*m", "peak resisting torque including the couples on the rotor dipoles",
+           "peak torque with dipole couples", "mN*m"),
+    Output("motor_work_per_revolution_per_flap_J", "J", "net motor work per revolution with the complete torque (= flap dissipation)",
+           "net motor work / revolution, one flap", "mJ"),
+    Output("motor_work_per_revolution_paper_torque_per_flap_J", "J", "net motor work per revolution with the paper's torque (10)"),
+    Output("flap_dissipation_per_revolution_J", "J", "energy dissipated by fluid and contact per revolution, one flap"),
+    Output("magnetic_work_per_revolution_J", "J", "work of F_m on the flap per revolution"),
+    Output("contact_dissipation_per_revolution_J", "J", "energy dissipated by the contact damper per revolution"),
+    Output("peak_torque_frozen_Nm", "N*m", "peak MR torque with the flap frozen at rest (Fig. 7)",
+           "peak MR torque, flap frozen (Fig. 7)", "mN*m"),
+    Output("energy_per_revolution_frozen_per_flap_J", "J", "absorbed energy per revolution, flap frozen",
+           "absorbed energy / revolution, flap frozen", "mJ"),
+    Output("peak_absorbed_power_frozen_W", "W", "peak absorbed power, flap frozen"),
+    Output("beats_per_minute", "1/min", "wall contacts per minute, counted as the paper counts beats",
+           "beats per minute", "1/min"),
+    Output("amplitude_m", "m", "peak-to-peak excursion of the flap magnet z", "flap-magnet amplitude (peak-peak)", "mm"),
+    Output("max_deflection_m", "m", "largest deflection z - z0 at the magnet"),
+    Output("tip_amplitude_m", "m", "peak-to-peak tip displacement", "tip amplitude (peak-peak)", "mm"),
+    Output("max_penetration_m", "m", "deepest excursion below the wall z0 during the run",
+           "max penetration below the wall", "um"),
+    Output("contact_damping_Ns_per_m", "N*s/m", "contact damping C_c used", "contact damping C_c", "N*s/m"),
+    Output("initial_phase_rad", "rad", "rotor angle of the approaching magnet at t = 0"),
+    Output("periods_to_steady_state", "1", "flapping periods integrated before the steady cycle was found",
+           "periods to steady state", ""),
+    Output("cycle_periods", "1", "periods tau_m per steady cycle", "steady cycle (periods)", ""),
+    Output("tau_m_s", "s", "flapping period 1/(N_m f)"),
+    Output("tau_p_s", "s", "beam time l/sqrt(E/rho)"),
+    Output("reynolds_estimate", "1", "the paper's Reynolds estimate"),
+    Output("energy_per_revolution_frozen_robot_J", "J",
+           "absorbed energy per revolution, every flap frozen, Heaviside on the summed torque",
+           "absorbed energy / revolution, robot, flaps frozen", "mJ"),
+)
+
+#: the packed layout of the scalars (index = position in OUTPUTS)
+SC = IntEnum("SC", [o.name for o in OUTPUTS], start=0)
+N_SC = len(OUTPUTS)
+
+#: name -> (unit, description) of every scalar output
+SCALARS = {o.name: (o.unit, o.description) for o in OUTPUTS}
+
+#: integer-valued scalars
+INTEGER_SCALARS = ("periods_to_steady_state", "cycle_periods")
+
+#: (unit, description) of every time-series variable, in the order of
+#: :data:`magswim.physics.model.OUT_NAMES` after z and zdot
+SERIES = {
+    "z": ("m", "flap-magnet position from the rotor axis"),
+    "zdot": ("m/s", "flap-magnet velocity"),
+    "F_m": ("N", "magnetic force, eq. (4)"),
+    "F_e": ("N", "elastic force k_b (z - z0), eq. (5) (enters eq. 2 with a minus sign)"),
+    "F_f": ("N", "fluid force, eq. (7)"),
+    "F_c": ("N", "contact force, eq. (8)"),
+    "T_paper": ("N*m", "MR torque, x-component of eq. (10)"),
+    "T_complete": ("N*m", "torque on the rotor including the dipole couples"),
+    "U": ("J", "magnetic energy"),
+    "deflection": ("m", "z - z0"),
+    "tip_displacement": ("m", "tip displacement zeta_T"),
+    "tip_velocity": ("m/s", "tip velocity"),
+    "tip_slope": ("1", "tan(theta_T)"),
+    "thrust_integrand": ("m^2/s^2", "bracket of eq. (9)"),
+    "P_abs": ("W", "absorbed power, eq. (12), positive"),
+    "chi": ("1", "contact indicator of eq. (8)"),
+    "phase": ("rad", "rotor angle of magnet 0"),
+    "T_frozen": ("N*m", "MR torque with the flap frozen at z0"),
 }
 
 
-def frozen_outputs(p: np.ndarray, n: int = 3600):
-    """Torque with the flap frozen at z0 over one revolution (Fig. 7).
+def scalars_from_row(row: np.ndarray) -> dict:
+    """The scalars of one packed row (NaN entries left out), integers as int."""
+    out = {}
+    for o, v in zip(OUTPUTS, row):
+        v = float(v)
+        if math.isnan(v):
+            continue
+        out[o.name] = int(v) if o.name in INTEGER_SCALARS else v
+    return out
 
-    Returns (phi, T_paper, T_complete, energy per revolution [J], peak torque [N m], peak
-    power [W]): the curves on ``n`` points for plotting, the scalars from
-    :func:`magswim.physics.model.frozen_summary` (root-bracketed Gauss-Legendre quadrature).
-    """
+
+def frozen_curves(p: np.ndarray, n: int = 3600):
+    """Torque with the flap frozen at z0 over one revolution (Fig. 7), on ``n`` angles:
+    (phi [rad], T_paper [N m], T_complete [N m])."""
+    from .frozen import frozen_torque_series
+
     phi = (np.arange(n) + 0.5) * (2 * math.pi / n)
-    res = m.frozen_torque_series(phi, p)
-    energy, peak, ppeak = m.frozen_summary(p)
-    return phi, res[:, 1], res[:, 2], float(energy), float(peak), float(ppeak)
+    res = frozen_torque_series(phi, p)
+    return phi, res[:, 1], res[:, 2]
 
 
-def _robot_energy(design, run: PeriodicRun, t_paper: np.ndarray, e_flap_rev: float) -> float:
-    """Energy per revolution absorbed by the robot: flaps at angles 2 pi j / n_flaps see the
-    flap-0 torque delayed by j/(n_flaps f); the Heaviside acts on the sum."""
-    nf = design.body.n_flaps
-    f = design.drive.frequency
-    T = run.window_end - run.window_start
-    shifts = np.array([j / (nf * f) for j in range(nf)])
-    cyc = run.cycle * run.tau_m
-    frac = shifts / cyc
-    if np.allclose(frac, np.round(frac), atol=1e-12):
-        return nf * e_flap_rev  # every flap sees the same torque at the same time: exact
-    ts = run.sample_t[:-1] - run.window_start
-    total = np.zeros_like(ts)
-    for s in shifts:
-        total += np.interp((ts - s) % T, ts, t_paper[:-1], period=T)
-    omega = design.derived.omega
-    dt = ts[1] - ts[0]
-    e = np.maximum(-total * omega, 0.0).sum() * dt
-    return float(e / T / f)
+def frozen_outputs(p: np.ndarray, n: int = 3600):
+    """(phi, T_paper, T_complete, energy per revolution [J], peak torque [N m], peak power [W]):
+    the Fig. 7 curves on ``n`` points and the scalars of :func:`magswim.analysis.frozen.frozen_summary`."""
+    from .frozen import frozen_summary
+
+    phi, tp, tc = frozen_curves(p, n)
+    energy, peak, ppeak = frozen_summary(p)
+    return phi, tp, tc, float(energy), float(peak), float(ppeak)
 
 
-def compute_outputs(design, run: PeriodicRun, contact_damping: float):
-    """Scalars (dict, SI, names as in SCALARS) and the time series (xarray.Dataset)."""
-    p = run.p
-    d = design.derived
-    f = design.drive.frequency
-    z0 = p[m.P_Z0]
-    t = run.sample_t
-    zz = run.sample_zzd
-    out = m.outputs_series(t, zz[:, 0].copy(), zz[:, 1].copy(), p)
-    T = run.window_end - run.window_start
-    dy = run.y_end - run.y_start
-    rev = 1.0 / f
-    per_rev = rev / T
-    phi_f, tf_p, tf_c, e_frozen, peak_frozen, ppeak_frozen = frozen_outputs(p)
-    col = {name: out[:, i] for i, name in enumerate(m.OUT_NAMES)}
-    e_flap_rev = dy[6] * per_rev
-    beats = count_beats(run.events, z0, d.beat_threshold, run.window_start, run.window_end)
-    zmin, zmax = run.zmin_win, run.zmax_win
-    tip = col["tip_displacement"]
-    sc = {
-        "frequency_Hz": f,
-        "thrust_per_flap_N": d.virtual_mass * dy[5] / T,
-        "thrust_total_N": design.body.n_flaps * d.virtual_mass * dy[5] / T,
-        "energy_per_revolution_per_flap_J": e_flap_rev,
-        "energy_per_revolution_robot_J": _robot_energy(design, run, col["T_paper"], e_flap_rev),
-        "mean_absorbed_power_per_flap_W": dy[6] / T,
-        "peak_absorbed_power_per_flap_W": float(col["P_abs"].max()),
-        "peak_torque_moving_Nm": float(max(0.0, -col["T_paper"].min())),
-        "mean_torque_moving_Nm": -dy[8] / (d.omega * T),
-        "peak_torque_complete_Nm": float(max(0.0, -col["T_complete"].min())),
-        "motor_work_per_revolution_per_flap_J": dy[7] * per_rev,
-        "motor_work_per_revolution_paper_torque_per_flap_J": dy[8] * per_rev,
-        "flap_dissipation_per_revolution_J": (dy[3] + dy[4]) * per_rev,
-        "magnetic_work_per_revolution_J": dy[2] * per_rev,
-        "contact_dissipation_per_revolution_J": dy[4] * per_rev,
-        "peak_torque_frozen_Nm": peak_frozen,
-        "energy_per_revolution_frozen_per_flap_J": e_frozen,
-        "peak_absorbed_power_frozen_W": ppeak_frozen,
-        "beats_per_minute": 60.0 * beats / T,
-        "amplitude_m": zmax - zmin,
-        "max_deflection_m": zmax - z0,
-        "tip_amplitude_m": float(tip.max() - tip.min()),
-        "max_penetration_m": max(0.0, z0 - run.zmin_run),
-        "contact_damping_Ns_per_m": contact_damping,
-        "initial_phase_rad": float(p[m.P_PHI0]),
-        "periods_to_steady_state": run.periods,
-        "cycle_periods": run.cycle,
-        "tau_m_s": d.tau_m,
-        "tau_p_s": d.tau_p,
-        "reynolds_estimate": d.reynolds,
-        "energy_per_revolution_frozen_robot_J": float(m.frozen_robot_energy(p, design.body.n_flaps, e_frozen)),
-    }
-    units = {
-        "z": "m", "zdot": "m/s", "F_m": "N", "F_e": "N", "F_f": "N", "F_c": "N", "T_paper": "N*m", "T_complete": "N*m",
-        "U": "J", "deflection": "m", "tip_displacement": "m", "tip_velocity": "m/s", "tip_slope": "1",
-        "thrust_integrand": "m^2/s^2", "P_abs": "W", "chi": "1", "phase": "rad", "T_frozen": "N*m",
-    }
-    desc = {
-        "z": "flap-magnet position from the rotor axis", "zdot": "flap-magnet velocity", "F_m": "magnetic force, eq. (4)",
-        "F_e": "elastic force k_b (z - z0), eq. (5) (enters eq. 2 with a minus sign)", "F_f": "fluid force, eq. (7)",
-        "F_c": "contact force, eq. (8)", "T_paper": "MR torque, x-component of eq. (10)",
-        "T_complete": "torque on the rotor including the dipole couples", "U": "magnetic energy",
-        "deflection": "z - z0", "tip_displacement": "tip displacement zeta_T", "tip_velocity": "tip velocity",
-        "tip_slope": "tan(theta_T)", "thrust_integrand": "bracket of eq. (9)", "P_abs": "absorbed power, eq. (12), positive",
-        "chi": "contact indicator of eq. (8)", "phase": "rotor angle of magnet 0", "T_frozen": "MR torque with the flap frozen at z0",
-    }
-    data = {"z": zz[:, 0], "zdot": zz[:, 1], **{k: v for k, v in col.items()}}
+def timeseries(p: np.ndarray, t: np.ndarray, zzd: np.ndarray):
+    """The window's time series (xarray.Dataset over ``time``) from its samples, with every
+    output of :func:`magswim.physics.model.outputs_series`, and the Fig. 7 frozen-flap curves
+    over ``angle``."""
+    import xarray as xr
+
+    from ..physics import model as m
+
+    out = m.outputs_series(t, np.ascontiguousarray(zzd[:, 0]), np.ascontiguousarray(zzd[:, 1]), p)
+    data = {"z": zzd[:, 0], "zdot": zzd[:, 1], **{name: out[:, i] for i, name in enumerate(m.OUT_NAMES)}}
     ds = xr.Dataset(
-        {k: ("time", np.asarray(v, float), {"units": units[k], "long_name": desc[k]}) for k, v in data.items()},
+        {k: ("time", np.asarray(v, float), {"units": SERIES[k][0], "long_name": SERIES[k][1]}) for k, v in data.items()},
         coords={"time": ("time", t, {"units": "s", "long_name": "time since start"})},
     )
-    ds = ds.assign_coords(angle=("angle", phi_f, {"units": "rad", "long_name": "rotor angle, flap frozen"}))
+    phi, tf_p, tf_c = frozen_curves(p)
+    ds = ds.assign_coords(angle=("angle", phi, {"units": "rad", "long_name": "rotor angle, flap frozen"}))
     ds["T_frozen_revolution"] = ("angle", tf_p, {"units": "N*m", "long_name": "MR torque over one revolution, flap frozen (Fig. 7)"})
     ds["T_frozen_complete_revolution"] = ("angle", tf_c, {"units": "N*m", "long_name": "complete torque, flap frozen"})
-    return sc, ds
+    return ds

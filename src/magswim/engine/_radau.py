@@ -24,11 +24,13 @@ Nothing of the physics is restated: every evaluation is ``model.rhs``. SI units.
 from __future__ import annotations
 
 import math
+from enum import IntEnum
 
 import numpy as np
 from numba import njit
 
 from ..physics import model as m
+from ._common import Count, clip_step
 
 S6 = 6.0**0.5
 C = np.array([(4 - S6) / 10, (4 + S6) / 10, 1.0])
@@ -308,3 +310,141 @@ def fixed_steps(p, y0, contact, h, t0, t1, nsteps):
         for i in range(NS):
             y[i] += Z[2, i]
     return y
+
+
+# ------------------------------------------------------------------ the stepper of the shared loop
+class RS(IntEnum):
+    """Controller state of the Radau stepper within one segment (float array of :data:`N_RS`)."""
+
+    HAVE_PREV = 0  # 1 once a step of this segment was accepted (Newton's start extrapolates it)
+    H_OLD = 1  # size of the last accepted step (-1: none), for the predictive controller
+    ERR_OLD = 2  # its error norm
+    JAC_CURRENT = 3  # 1 when J was evaluated at the current point
+    T_PREV = 4  # start of the last accepted step
+    H_PREV = 5  # its size
+
+
+N_RS = len(RS)
+
+
+@njit(cache=True, nogil=True)
+def workspace():
+    """(J, Z, Z_prev, F, W, err, scale, fw, y_prev_old, rs): the arrays a Radau segment works in
+    (passed to the kernels one by one: unpacking a tuple of arrays in every step costs reference
+    counting)."""
+    rs = np.zeros(N_RS)
+    return (np.empty((2, 2)), np.zeros((3, NS)), np.zeros((3, NS)), np.empty((3, NS)), np.empty((3, NS)),
+            np.empty(NS), np.empty(NS), np.empty(NS), np.empty(NS), rs)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def start_segment(rs):
+    """Forget the previous steps (a new segment, or the switch from Dormand-Prince)."""
+    rs[RS.HAVE_PREV] = 0.0
+    rs[RS.H_OLD] = -1.0
+    rs[RS.ERR_OLD] = -1.0
+    rs[RS.JAC_CURRENT] = 0.0
+    rs[RS.T_PREV] = 0.0
+    rs[RS.H_PREV] = 1.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _try(t, y, f, hh, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, work, rtol, atol, newton_tol):
+    return attempt(t, y, f, hh, p, contact, h, J, rs[RS.HAVE_PREV] != 0.0, rs[RS.T_PREV], rs[RS.H_PREV], yp_old, Zp,
+                   Z, F, W, sc_v, work, err_v, y_new, rtol, atol, newton_tol)
+
+
+@njit(cache=True, nogil=True, inline="always")
+def step(t, y, f, h_abs, t1, min_step, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, f_new, work, rtol, atol, newton_tol,
+         cnt):
+    """One accepted Radau IIA step from (t, y), f = rhs(t, y), trying h_abs first, with scipy's
+    ``Radau._step_impl`` control (a fresh Jacobian when Newton is slow, halving when it fails,
+    the refined error estimate after a rejection, the predictive controller).
+    Returns (ok, t_new, h, h_next, recompute_jac); ok is False when h fell below ``min_step``."""
+    r_safety = 0.9
+    rejected = False
+    n_iter = 0
+    rate = 0.0
+    err = 0.0
+    t_new = t
+    hh = 0.0
+    while True:
+        if h_abs < min_step:
+            return False, t, 0.0, h_abs, False
+        t_new, hh = clip_step(t, h_abs, t1)
+        h_abs = hh
+        conv, n_iter, rate, err = _try(t, y, f, hh, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, work, rtol, atol,
+                                       newton_tol)
+        cnt[Count.NFEV] += 3 * n_iter
+        if not conv and rs[RS.JAC_CURRENT] == 0.0:  # slow Newton: a fresh Jacobian, then try again
+            jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw)
+            cnt[Count.NFEV] += 2
+            rs[RS.JAC_CURRENT] = 1.0
+            conv, n_iter, rate, err = _try(t, y, f, hh, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, work, rtol, atol,
+                                       newton_tol)
+            cnt[Count.NFEV] += 3 * n_iter
+        if not conv:
+            h_abs *= 0.5
+            continue
+        r_safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
+        if rejected and err > 1:
+            error_refined(t, y, Z, hh, J, err_v, p, contact, h, work, fw)
+            cnt[Count.NFEV] += 1
+            err = norm_scaled(err_v, y, y_new, rtol, atol)
+        if err > 1:
+            fac = predict_factor(h_abs, rs[RS.H_OLD], err, rs[RS.ERR_OLD])
+            h_abs *= max(MIN_FACTOR, r_safety * fac)
+            rejected = True
+            cnt[Count.NREJ] += 1
+            continue
+        break
+    recompute_jac = n_iter > 2 and rate > 1e-3
+    fac = min(MAX_FACTOR, r_safety * predict_factor(h_abs, rs[RS.H_OLD], err, rs[RS.ERR_OLD]))
+    m.rhs(t_new, y_new, p, contact, h, f_new)
+    cnt[Count.NFEV] += 1
+    rs[RS.H_OLD] = h_abs
+    rs[RS.ERR_OLD] = err
+    return True, t_new, hh, h_abs * fac, recompute_jac
+
+
+@njit(cache=True, nogil=True, inline="always")
+def restep(t, y, f, t_e, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, f_new, work, rtol, atol, newton_tol, cnt):
+    """Take the step again from (t, y) to end at t_e (an event located inside it).
+    Returns True when the shorter step converged and passed the error test."""
+    h_e = t_e - t
+    conv, n_iter, rate, err = _try(t, y, f, h_e, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, work, rtol, atol,
+                                   newton_tol)
+    cnt[Count.NFEV] += 3 * n_iter
+    if conv and err <= 1.0:
+        m.rhs(t_e, y_new, p, contact, h, f_new)
+        cnt[Count.NFEV] += 1
+        return True
+    return False
+
+
+@njit(cache=True, nogil=True, inline="always")
+def accept(t, hh, y, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, t_new, y_new, f_new, p, contact, h, atol, rtol, recompute_jac, work,
+           cnt):
+    """Book-keeping after an accepted step from (t, y): keep its stages for the next Newton start,
+    and a fresh Jacobian at the new point when Newton was slow."""
+    for i in range(NS):
+        yp_old[i] = y[i]
+        for s_ in range(3):
+            Zp[s_, i] = Z[s_, i]
+    rs[RS.T_PREV] = t
+    rs[RS.H_PREV] = hh
+    rs[RS.HAVE_PREV] = 1.0
+    if recompute_jac:
+        jacobian(t_new, y_new, f_new, p, contact, h, atol, rtol, J, work, fw)
+        cnt[Count.NFEV] += 2
+        rs[RS.JAC_CURRENT] = 1.0
+    else:
+        rs[RS.JAC_CURRENT] = 0.0
+
+
+@njit(cache=True, nogil=True, inline="always")
+def begin(t, y, f, p, contact, h, atol, rtol, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, work, cnt):
+    """Switch to Radau inside a segment: a Jacobian at the current point."""
+    jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw)
+    cnt[Count.NFEV] += 2
+    rs[RS.JAC_CURRENT] = 1.0

@@ -20,3 +20,10 @@ def kernel(fn):
     if _DISABLED:
         return fn
     return numba.njit(cache=True, nogil=True)(fn)
+
+
+def parallel_kernel(fn):
+    """Compile ``fn`` with numba's parallel loops (``prange``), cached to disk."""
+    if _DISABLED:
+        return fn
+    return numba.njit(cache=True, nogil=True, parallel=True)(fn)

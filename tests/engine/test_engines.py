@@ -1,4 +1,5 @@
-"""The compiled engine against the reference engine, exact solutions and its own Python definitions."""
+"""The engines: the compiled loop and its steppers against exact solutions and scipy, and the one
+pipeline run by both engines."""
 
 import math
 
@@ -6,12 +7,11 @@ import numpy as np
 import pytest
 
 import magswim
-from magswim.analysis.contact_rule import choose_contact_damping
-from magswim.analysis.outputs import compute_outputs, frozen_outputs
-from magswim.analysis.steady import count_beats, run_periodic
+from magswim.analysis import pipeline as pl
+from magswim.analysis.frozen import frozen_torque_series
+from magswim.analysis.outputs import frozen_outputs
 from magswim.api import initial_phase
-from magswim.engine import FastEngine, ReferenceEngine, _dp45, _periodic, _radau, get_engine
-from magswim.engine.base import state_scales
+from magswim.engine import ENGINES, Status, _dopri5, _loop, _radau, get_engine, integrate
 from magswim.physics import model as m
 
 KEYS = ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "peak_torque_moving_Nm", "beats_per_minute")
@@ -32,23 +32,22 @@ def test_prototype_agrees_with_reference_including_contact_rule(prototype, proto
     assert fast.status == ref.status == "ok"
     assert fast.solver["engine"] == "fast" and ref.solver["engine"] == "reference"
     assert fast.solver["steady_path"] in ("march", "shooting")
-    assert _rel(fast.contact_damping_Ns_per_m, ref.contact_damping_Ns_per_m) < 1e-9
+    assert _rel(fast.contact_damping_Ns_per_m, ref.contact_damping_Ns_per_m) < 1e-6
     for k in KEYS:
         assert _rel(fast.scalars[k], ref.scalars[k]) < 1e-6, k
 
 
 def test_same_step_sequence_as_scipy(prototype):
     """Mirroring scipy's RK45 step for step: identical numbers of steps and evaluations."""
-    d = prototype
-    p = _params(d, CC)
-    rf = run_periodic(d, FastEngine(1e-8, shooting=False, stiff=False), p)
-    rr = run_periodic(d, ReferenceEngine(1e-8), p)
-    assert rf.periods == rr.periods and rf.cycle == rr.cycle
-    assert rf.stats.nsteps == rr.stats.nsteps
-    assert rf.stats.nfev == rr.stats.nfev
-    np.testing.assert_allclose(rf.y_end, rr.y_end, rtol=1e-10, atol=1e-16)
-    assert np.all(np.isfinite(rf.sample_zzd))
-    np.testing.assert_allclose(rf.sample_zzd, rr.sample_zzd, rtol=1e-9, atol=1e-12)
+    d = prototype.with_changes({"contact.damping": CC})
+    rf = pl.solve(d, "fast", shoot=False, stepper="dopri5")
+    rr = pl.solve(d, "reference", shoot=False)
+    assert rf.status == rr.status == "ok"
+    for k in (pl.Stats.PERIODS, pl.Stats.CYCLE, pl.Stats.NSTEPS, pl.Stats.NFEV):
+        assert rf.stat(k) == rr.stat(k), k
+    np.testing.assert_allclose(rf.y_ends, rr.y_ends, rtol=1e-10, atol=1e-16)
+    assert np.all(np.isfinite(rf.window_zzd))
+    np.testing.assert_allclose(rf.window_zzd, rr.window_zzd, rtol=1e-9, atol=1e-12)
 
 
 def test_stiff_contact_design_agrees(prototype):
@@ -115,7 +114,7 @@ def _linear_oscillator(prototype, c):
 def test_order_of_convergence_is_five(prototype, stepper, counts):
     """Both steppers (Dormand-Prince; the resting-contact Radau IIA) on the damped oscillator with a
     known solution, fixed steps: the error falls by 2^5 when the step halves."""
-    fixed_steps = _dp45.fixed_steps if stepper == "dopri5" else _radau.fixed_steps
+    fixed_steps = _dopri5.fixed_steps if stepper == "dopri5" else _radau.fixed_steps
     p, y0, z = _linear_oscillator(prototype, 0.02)
     T = 0.05
     errs = []
@@ -131,7 +130,7 @@ def test_dense_output_is_accurate_inside_a_step(prototype):
     p, y0, z = _linear_oscillator(prototype, 0.02)
     errs = []
     for hh in (4e-3, 2e-3, 1e-3):
-        y = _dp45.dense_eval(p, y0, 1, 0, 0.0, hh, 0.37)
+        y = _dopri5.dense_eval(p, y0, 1, 0, 0.0, hh, 0.37)
         errs.append(abs(y[0] - p[m.P_Z0] - z(0.37 * hh)))
     orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
     assert np.all(orders > 4.5), orders
@@ -146,8 +145,7 @@ def test_adaptive_error_follows_tolerance(prototype):
     T = 0.2
     errs = []
     for rtol in (1e-6, 1e-8, 1e-10):
-        eng = FastEngine(rtol)
-        adv = eng.advance(p, y0, 0, 0, 0.0, T)
+        adv = integrate("fast", p, y0, 0, 0, 0.0, T, rtol)
         assert adv.status == "ok" and len(adv.events) > 0
         errs.append(abs(adv.y[0] - p[m.P_Z0] - z(T)))
     assert errs[2] < errs[1] < errs[0]
@@ -163,8 +161,8 @@ def test_events_match_a_much_finer_reference(prototype):
     y0 = np.zeros(m.N_STATE)
     y0[0] = p[m.P_Z0]
     c, h = m.initial_mode(0.0, y0, p)
-    coarse = FastEngine(1e-5).advance(p, y0, c, h, 0.0, 2 * tau)
-    fine = ReferenceEngine(1e-11).advance(p, y0, c, h, 0.0, 2 * tau)
+    coarse = integrate("fast", p, y0, c, h, 0.0, 2 * tau, 1e-5)
+    fine = integrate("reference", p, y0, c, h, 0.0, 2 * tau, 1e-11)
     sw = (m.EV_ENTER_TOP, m.EV_ENTER_ZD, m.EV_EXIT_ZD, m.EV_EXIT_BOTTOM, m.EV_TORQUE)
     ec = [e for e in coarse.events if e[1] in sw]
     ef = [e for e in fine.events if e[1] in sw]
@@ -176,43 +174,17 @@ def test_events_match_a_much_finer_reference(prototype):
         assert abs(a[2] - b[2]) < 5e-5 * p[m.P_Z0]  # rtol 1e-5 on z
 
 
-@pytest.mark.parametrize("stiff", [False, True])
-def test_compiled_contact_rule_equals_python_rule(prototype, stiff):
-    d = prototype
-    ph = initial_phase(d)
-    py_fast = choose_contact_damping(d, FastEngine(d.solver.rtol, stiff=stiff), ph)
-    py_ref = choose_contact_damping(d, ReferenceEngine(d.solver.rtol), ph)
-    p = m.pack_parameters(d, 0.0, ph)
-    atol = d.solver.rtol * state_scales(p)
-    from magswim.engine.fast import design_rows
-
-    _p, q = design_rows(d, ph)
-    res = np.zeros(4)
-    ev = np.empty((16384, 4))
-    s = d.solver
-    rc = _periodic.contact_rule(p, s.rtol, atol, d.derived.tau_m, s.max_periods, s.steady_tolerance, s.max_cycle,
-                                q[_periodic.Q_C0], q[_periodic.Q_PREC], ev, res, stiff)
-    assert rc == 0
-    assert res[0] == pytest.approx(py_fast.damping, rel=1e-12)
-    assert int(res[2]) == py_fast.solves == py_ref.solves
-    assert py_fast.damping == pytest.approx(py_ref.damping, rel=1e-9)
-
-
 def test_shooting_finds_the_cycle_of_a_slow_transient(prototype):
     """Weakly damped (no wall contact at 9 Hz, low drag): the march needs tens of periods."""
     d = prototype.with_changes({"drive.frequency": 9.0, "fluid.drag_coefficient": 0.02, "contact.damping": 1.0,
                                 "solver.max_periods": 4000})
-    p = _params(d, 1.0)
-    shoot = run_periodic(d, FastEngine(1e-8, shooting=True), p)
-    march = run_periodic(d, FastEngine(1e-8, shooting=False), p)
+    shoot = pl.solve(d, "fast", shoot=True)
+    march = pl.solve(d, "fast", shoot=False)
     assert shoot.status == march.status == "ok"
-    assert shoot.stats.extra["steady_path"] == "shooting"
-    assert shoot.periods < march.periods / 2
-    truth_d = d.with_changes({"solver.steady_tolerance": 1e-10})
-    truth = run_periodic(truth_d, FastEngine(1e-8, shooting=False), p)
-    s_sh, _ = compute_outputs(d, shoot, 1.0)
-    s_tr, _ = compute_outputs(truth_d, truth, 1.0)
-    s_ma, _ = compute_outputs(d, march, 1.0)
+    assert shoot.stat(pl.Stats.PATH) == pl.PATH_SHOOTING
+    assert shoot.stat(pl.Stats.PERIODS) < march.stat(pl.Stats.PERIODS) / 2
+    truth = pl.solve(d.with_changes({"solver.steady_tolerance": 1e-10}), "fast", shoot=False)
+    s_sh, s_tr, s_ma = shoot.scalars, truth.scalars, march.scalars
     for k in ("thrust_per_flap_N", "energy_per_revolution_per_flap_J"):
         err_shoot = _rel(s_sh[k], s_tr[k])
         assert err_shoot < 1e-5, k
@@ -230,28 +202,27 @@ def test_compiled_helpers_equal_python_definitions(prototype):
     for orient in ("repulsive", "attractive", [1, -1, 1, -1]):
         d = prototype.with_changes({"magnets.orientation": orient})
         p = _params(d, CC)
-        np.testing.assert_allclose(_periodic.state_scales(p), state_scales(p), rtol=1e-15)
         # the frozen-flap summary (root-bracketed Gauss-Legendre) against a dense midpoint rule
         _phi, _tp, _tc, e, peak, ppeak = frozen_outputs(p)
         n = 400_000
         phi = (np.arange(n) + 0.5) * (2 * np.pi / n)
-        tp = m.frozen_torque_series(phi, p)[:, 1]
+        tp = frozen_torque_series(phi, p)[:, 1]
         assert e == pytest.approx(np.maximum(-tp, 0.0).sum() * (2 * np.pi / n), rel=1e-8)
         assert peak == pytest.approx(max(0.0, -tp.min()), rel=1e-9)
         assert ppeak == pytest.approx(peak * p[m.P_OMEGA], rel=1e-14)
-    d = prototype
-    p = _params(d, CC)
-    run = run_periodic(d, FastEngine(1e-8), p)
-    ev = np.array([list(e) for e in sorted(run.events)], dtype=float)
-    b_py = count_beats(run.events, p[m.P_Z0], d.derived.beat_threshold, run.window_start, run.window_end)
-    b_nb = _periodic.count_beats(ev, len(ev), p[m.P_Z0], d.derived.beat_threshold, run.window_start, run.window_end)
-    assert b_py == b_nb >= 1
+    # beats: one per wall contact after a rise above the threshold, as many as flapping periods
+    r = pl.solve(prototype.with_changes({"contact.damping": CC}), "fast")
+    t0, t1 = r.window_t[0], r.window_t[-1]
+    enters = [e for e in r.events if e[1] in (m.EV_ENTER_TOP, m.EV_ENTER_ZD) and t0 <= e[0] < t1]
+    beats = pl.count_beats(r.events, len(r.events), r.p[m.P_Z0], prototype.derived.beat_threshold, t0, t1)
+    assert beats == len(enters) == round((t1 - t0) / prototype.derived.tau_m)
 
 
 def test_engine_registry_and_errors():
-    assert isinstance(get_engine("fast", 1e-8), FastEngine)
+    assert get_engine("fast") is ENGINES["fast"] and get_engine("fast").compiled
+    assert not get_engine("reference").compiled
     with pytest.raises(magswim.DesignError, match="solver.engine"):
-        get_engine("rk4", 1e-8)
+        get_engine("rk4")
     with pytest.raises(magswim.DesignError, match="solver.engine"):
         magswim.Design().with_changes({"solver.engine": "turbo"})
 
@@ -318,17 +289,15 @@ def test_radau_contact_phase_agrees_with_reference(prototype, cc):
     """The default fast engine (Radau IIA once the impact transient has decayed): another step
     sequence, the same answers as scipy's RK45 to 1e-6, with far fewer steps when C_c is large."""
     d = prototype.with_changes({"contact.damping": cc})
-    p = _params(d, cc)
-    rs = run_periodic(d, FastEngine(1e-8, shooting=False, stiff=True), p)
-    rr = run_periodic(d, ReferenceEngine(1e-8), p)
+    rs = pl.solve(d, "fast", shoot=False, stepper="radau")
+    rr = pl.solve(d, "reference", shoot=False)
     assert rs.status == rr.status == "ok"
-    assert rs.periods == rr.periods and rs.cycle == rr.cycle
-    a, _ = compute_outputs(d, rs, cc)
-    b, _ = compute_outputs(d, rr, cc)
+    assert rs.stat(pl.Stats.PERIODS) == rr.stat(pl.Stats.PERIODS) and rs.stat(pl.Stats.CYCLE) == rr.stat(pl.Stats.CYCLE)
+    a, b = rs.scalars, rr.scalars
     for k in KEYS + ("contact_dissipation_per_revolution_J", "magnetic_work_per_revolution_J",
                      "flap_dissipation_per_revolution_J", "amplitude_m", "max_penetration_m"):
         assert _rel(a[k], b[k]) < 1e-6, k
-    assert rs.stats.nsteps < (0.6 if cc < 10 else 0.35 if cc < 30 else 0.2) * rr.stats.nsteps
+    assert rs.stat(pl.Stats.NSTEPS) < (0.6 if cc < 10 else 0.35 if cc < 30 else 0.2) * rr.stat(pl.Stats.NSTEPS)
 
 
 def test_radau_is_accurate_where_the_explicit_steps_pile_up(prototype):

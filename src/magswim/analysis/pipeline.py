@@ -1,0 +1,966 @@
+"""The model pipeline, written once: march and shooting to the periodic steady state, the
+paper's C_c rule, the averaging window and every scalar output of one design.
+
+The functions here are numba-compatible and call the engine only through the ``advance``
+contract (:mod:`magswim.engine._loop`). The fast engine runs them compiled with the compiled
+loop; the reference engine runs *the same functions* through the Python interpreter with
+scipy's ``solve_ivp`` as the integrator (:func:`interpreted`), so the reference is an
+independent check of the integration, not of a second copy of the analysis.
+
+**Steady state.** The state (z, z') and the mode are compared at multiples of the flapping
+period tau_m = 1/(N_m f): steady with cycle pc when the state after a period equals the one pc
+periods earlier to ``solver.steady_tolerance`` times the range of z and z' over the cycle
+(pc = 1 first, then up to ``solver.max_cycle``). The march is accelerated by secant-Newton
+shooting on the one-period map x -> F(x) of (z, z'): the secant Jacobian
+J = [d_n, d_{n-1}] [d_{n-1}, d_{n-2}]^-1 from the last three march increments
+d_k = x_k - x_{k-1} (no extra solves), x* = x_n + (I - J)^-1 J d_n; the period integrated from
+x* is both the Newton check and, when the map is not smooth enough, the next march period.
+
+**Window.** The cycle just found (its periods were sampled while integrated, S =
+``solver.samples_per_period`` samples each at (j-1) tau_m + i tau_m / S), then
+``average_cycles - 1`` more cycles; the window's last sample is its end state.
+
+**C_c rule** (Sec. III-A6, "C_c is increased until the no-penetration condition is obtained"):
+the smallest C_c, to ``contact.damping_precision``, for which the flap magnet never goes more
+than ``contact.penetration_tolerance`` below the wall during the whole run from rest (a march,
+no shooting). The deepest penetration pen(C_c) is smooth and monotone, locally a power law
+pen ~ C_c^-b, so the search is a secant in (log C_c, log pen), safeguarded by the bracket of
+runs that passed and failed; it ends when a passing run's C_c is within the precision of the
+threshold, shown either by a failing run within the precision or by the secant through two
+runs less than 50 % apart. The chosen run is the design's result (a march at that C_c). In a
+batch each design starts from its neighbour's threshold and slope (:func:`solve_batch`).
+
+All SI. Packed arrays have named layouts: :class:`Q` (settings), :class:`Info` (one steady
+run), :class:`Stats` (one design), :class:`magswim.analysis.outputs.SC` (the scalars).
+"""
+
+from __future__ import annotations
+
+import math
+import types
+from dataclasses import dataclass
+from enum import IntEnum
+
+import numpy as np
+from numba import prange
+
+from ..engine import get_engine
+from ..engine._common import state_scales
+from ..engine._loop import N_REC, STEPPERS, Rec, advance
+from ..engine.status import Status, describe
+from ..physics import model as m
+from ..physics._jit import kernel, parallel_kernel
+from .frozen import frozen_robot_energy, frozen_summary, initial_phase
+from .outputs import N_SC, SC, scalars_from_row
+
+PATH_MARCH = 0
+PATH_SHOOTING = 1
+
+_OK = int(Status.OK)
+_NOT_PERIODIC = int(Status.NOT_PERIODIC)
+_PENETRATED = int(Status.PENETRATED)
+_STOPPED = int(Status.STOPPED)
+_NO_DAMPING = int(Status.NO_DAMPING)
+_TOO_MANY = int(Status.TOO_MANY_EVENTS)
+
+
+class Q(IntEnum):
+    """The settings row of one design (float array of :data:`N_Q`), see :func:`settings`."""
+
+    FREQUENCY = 0
+    N_FLAPS = 1
+    VIRTUAL_MASS = 2
+    BEAT_THRESHOLD = 3
+    TAU_M = 4
+    TAU_P = 5
+    REYNOLDS = 6
+    CC_GUESS = 7  # the C_c rule's physical first guess [N s/m]
+    PRECISION = 8  # contact.damping_precision
+    AUTO = 9  # 1: C_c by the rule
+    MAX_PERIODS = 10
+    STEADY_TOL = 11
+    MAX_CYCLE = 12
+    AVERAGE_CYCLES = 13
+    SPP = 14  # samples per period
+    RTOL = 15
+    SHOOT = 16  # 1: secant-Newton shooting (fixed C_c)
+    STEPPER = 17  # engine._loop.STEPPERS
+    PHASE_AUTO = 18  # 1: the initial phase from frozen.initial_phase
+
+
+N_Q = len(Q)
+
+
+class Info(IntEnum):
+    """What one steady run records (float array of :data:`N_INFO`)."""
+
+    PERIODS = 0
+    CYCLE = 1
+    CONTACT = 2  # mode at the end
+    H = 3
+    ZMIN_RUN = 4
+    ZMAX_RUN = 5
+    NFEV = 6
+    NSTEPS = 7
+    N_EVENTS = 8
+    PATH = 9
+    T_END = 10
+    ZDMIN_RUN = 11  # fastest motion towards the wall [m/s]
+
+
+N_INFO = len(Info)
+
+
+class Stats(IntEnum):
+    """What the solve of one design records (float array of :data:`N_STATS`)."""
+
+    STATUS = 0
+    PERIODS = 1
+    CYCLE = 2
+    PATH = 3
+    NFEV = 4
+    NSTEPS = 5
+    CC_SOLVES = 6
+    N_EVENTS = 7
+    N_SAMPLES = 8  # window samples written (0 when the buffer was too small)
+    WINDOW_START = 9
+    WINDOW_END = 10
+    CC_SLOPE = 11  # b of pen ~ C_c^-b near the threshold (warm start of the next design)
+    CC_INACTIVE = 12  # 1: no C_c needed (the flap never penetrates)
+    PENETRATION = 13  # deepest penetration of the chosen run [m]
+
+
+N_STATS = len(Stats)
+
+
+def settings(design, stepper: str | None = None) -> np.ndarray:
+    """The settings row :class:`Q` of ``design`` (SI)."""
+    d = design.derived
+    sol = design.solver
+    q = np.zeros(N_Q)
+    v = max(design.fluid.reference_stroke, d.contact_band) / (d.tau_m / 2)
+    q[Q.FREQUENCY] = design.drive.frequency
+    q[Q.N_FLAPS] = design.body.n_flaps
+    q[Q.VIRTUAL_MASS] = d.virtual_mass
+    q[Q.BEAT_THRESHOLD] = d.beat_threshold
+    q[Q.TAU_M] = d.tau_m
+    q[Q.TAU_P] = d.tau_p
+    q[Q.REYNOLDS] = d.reynolds
+    # a physical first guess for the rule: stop a flap arriving at ~ the stroke speed within the band
+    q[Q.CC_GUESS] = d.equivalent_mass * v / d.contact_band
+    q[Q.PRECISION] = design.contact.damping_precision
+    q[Q.AUTO] = 1.0 if design.contact.damping == "auto" else 0.0
+    q[Q.MAX_PERIODS] = sol.max_periods
+    q[Q.STEADY_TOL] = sol.steady_tolerance
+    q[Q.MAX_CYCLE] = sol.max_cycle
+    q[Q.AVERAGE_CYCLES] = sol.average_cycles
+    q[Q.SPP] = sol.samples_per_period
+    q[Q.RTOL] = sol.rtol
+    q[Q.SHOOT] = 1.0
+    q[Q.STEPPER] = STEPPERS[stepper or sol.contact_stepper]
+    q[Q.PHASE_AUTO] = 1.0 if design.drive.initial_phase == "auto" else 0.0
+    return q
+
+
+def parameters(design) -> np.ndarray:
+    """The packed parameters of ``design``: C_c 0 when 'auto' (the rule sets it), the initial
+    phase 0 when 'auto' (the solve sets it)."""
+    cc = 0.0 if design.contact.damping == "auto" else float(design.contact.damping)
+    phase = 0.0 if design.drive.initial_phase == "auto" else float(design.drive.initial_phase)
+    return m.pack_parameters(design, cc, phase)
+
+
+@kernel
+def _steady_cycle(sz, szd, smode, rng, n, tol, max_cycle, first_valid):
+    """The smallest cycle pc <= max_cycle (in periods) after which the state repeats: the state
+    after period n equals the one pc periods earlier, in the same mode, to ``tol`` times the range
+    of z and z' over those periods; 0 when none. States 0..n, ranges of period k in row k-1; the
+    initial state and those before ``first_valid`` (a Newton update) are never compared."""
+    for pc in range(1, max_cycle + 1):
+        if n - pc < 1 or n - pc < first_valid:
+            break
+        if smode[n - pc] != smode[n]:
+            continue
+        zmx = -np.inf
+        zmn = np.inf
+        zdmx = -np.inf
+        zdmn = np.inf
+        for k in range(n - pc, n):
+            zmn = min(zmn, rng[k, 0])
+            zmx = max(zmx, rng[k, 1])
+            zdmn = min(zdmn, rng[k, 2])
+            zdmx = max(zdmx, rng[k, 3])
+        rz = zmx - zmn
+        rzd = zdmx - zdmn
+        if rz <= 0 or rzd <= 0:
+            if rz == 0:
+                rz = 1.0
+            if rzd == 0:
+                rzd = 1.0
+        err = max(abs(sz[n] - sz[n - pc]) / rz, abs(szd[n] - szd[n - pc]) / rzd)
+        if err <= tol:
+            return pc
+    return 0
+
+
+@kernel
+def _extrapolate(sz, szd, n, rz, rzd, out):
+    """Secant-Newton fixed point of the period map from states n-3..n (scaled by the ranges).
+    Returns True and writes (z*, z'*) to ``out`` when the secant model is usable."""
+    d = np.empty((3, 2))
+    for k in range(3):
+        d[k, 0] = (sz[n - 2 + k] - sz[n - 3 + k]) / rz
+        d[k, 1] = (szd[n - 2 + k] - szd[n - 3 + k]) / rzd
+    nd2 = math.hypot(d[2, 0], d[2, 1])
+    nd1 = math.hypot(d[1, 0], d[1, 1])
+    nd0 = math.hypot(d[0, 0], d[0, 1])
+    if nd2 == 0.0 or not nd2 < 0.9 * nd0:
+        return False  # not clearly contracting over two periods: leave it to the march
+    # J D0 = D1 with D0 = [d0 d1], D1 = [d1 d2] (columns)
+    a, b, c, e = d[0, 0], d[1, 0], d[0, 1], d[1, 1]
+    det = a * e - b * c
+    jn = 0.0
+    if abs(det) > 1e-6 * (a * a + b * b + c * c + e * e):
+        i00, i01, i10, i11 = e / det, -b / det, -c / det, a / det
+        j00 = d[1, 0] * i00 + d[2, 0] * i10
+        j01 = d[1, 0] * i01 + d[2, 0] * i11
+        j10 = d[1, 1] * i00 + d[2, 1] * i10
+        j11 = d[1, 1] * i01 + d[2, 1] * i11
+        # (I - J) s = J d2
+        r0 = j00 * d[2, 0] + j01 * d[2, 1]
+        r1 = j10 * d[2, 0] + j11 * d[2, 1]
+        m00, m01, m10, m11 = 1 - j00, -j01, -j10, 1 - j11
+        dm = m00 * m11 - m01 * m10
+        tr = j00 + j11
+        dj = j00 * j11 - j01 * j10
+        disc = tr * tr / 4 - dj
+        if disc >= 0:
+            rho = max(abs(tr / 2 + math.sqrt(disc)), abs(tr / 2 - math.sqrt(disc)))
+        else:
+            rho = math.sqrt(dj) if dj > 0 else 0.0
+        if rho >= 0.98 or abs(dm) < 1e-3:
+            return False
+        s0 = (m11 * r0 - m01 * r1) / dm
+        s1 = (-m10 * r0 + m00 * r1) / dm
+        jn = math.hypot(s0, s1)
+    else:  # increments collinear: one dominant multiplier (Aitken)
+        rho = (d[2, 0] * d[1, 0] + d[2, 1] * d[1, 1]) / (nd1 * nd1)
+        if not abs(rho) < 0.98:
+            return False
+        s0 = rho / (1 - rho) * d[2, 0]
+        s1 = rho / (1 - rho) * d[2, 1]
+        jn = math.hypot(s0, s1)
+    if jn > 100.0 * nd2 or not math.isfinite(jn):
+        return False
+    out[0] = sz[n] + s0 * rz
+    out[1] = szd[n] + s1 * rzd
+    return True
+
+
+
+@kernel
+def count_beats(ev, n_ev, z0, threshold, t_start, t_end):
+    """Wall contacts in [t_start, t_end), counted as the paper counts beats: a return of the flap
+    into the contact band (contact switched on) after it rose more than ``threshold`` above z0
+    since the previous beat. ``ev`` rows (t, kind, z, z') in time order."""
+    risen = False
+    beats = 0
+    for i in range(n_ev):
+        kind = int(ev[i, 1])
+        if kind == m.EV_ZMAX and ev[i, 2] - z0 > threshold:
+            risen = True
+        elif kind == m.EV_ENTER_TOP or kind == m.EV_ENTER_ZD:
+            if risen and t_start <= ev[i, 0] < t_end:
+                beats += 1
+            risen = False
+    return beats
+
+
+@kernel
+def _interp_periodic(x, xp, fp, period):
+    """np.interp(x, xp, fp, period=period) for sorted xp in [0, period)."""
+    xm = x % period
+    nx = xp.shape[0]
+    if xm < xp[0]:
+        x0 = xp[nx - 1] - period
+        return fp[nx - 1] + (fp[0] - fp[nx - 1]) * (xm - x0) / (xp[0] - x0)
+    if xm >= xp[nx - 1]:
+        x1 = xp[0] + period
+        return fp[nx - 1] + (fp[0] - fp[nx - 1]) * (xm - xp[nx - 1]) / (x1 - xp[nx - 1])
+    j = np.searchsorted(xp, xm, side="right") - 1
+    if xp[j] == xm:
+        return fp[j]
+    return fp[j] + (fp[j + 1] - fp[j]) * (xm - xp[j]) / (xp[j + 1] - xp[j])
+
+
+
+
+@kernel
+def steady(p, q, stop_pen, shoot, spp, ev, y_out, info, ring_s, ring_y, rng):
+    """March (with shooting when ``shoot``) from rest at z0 to the periodic steady state.
+
+    ev: (cap, 4) events of the whole run (t, kind, z, z'); y_out: the state at the end; info
+    (:class:`Info`). spp > 0: period j is sampled into ring_s[(j-1) % max_cycle] ((max_cycle,
+    spp, 2)), ring_y[j % (max_cycle+1)] holds the state after period j (after a Newton update,
+    the updated state); rng (max_periods, 4) gets each period's ranges (zmin, zmax, z'min, z'max).
+    ``stop_pen``: stop at the first penetration beyond the tolerance. Returns the status code."""
+    n_st = m.N_STATE
+    rtol = q[Q.RTOL]
+    atol = rtol * state_scales(p)
+    tau = q[Q.TAU_M]
+    max_periods = int(q[Q.MAX_PERIODS])
+    tol = q[Q.STEADY_TOL]
+    max_cycle = int(q[Q.MAX_CYCLE])
+    stepper = int(q[Q.STEPPER])
+    y = np.zeros(n_st)
+    y[0] = p[m.P_Z0]
+    contact, h = m.initial_mode(0.0, y, p)
+    sz = np.empty(max_periods + 1)
+    szd = np.empty(max_periods + 1)
+    smode = np.empty(max_periods + 1, np.int64)
+    sz[0] = y[0]
+    szd[0] = y[1]
+    smode[0] = 2 * contact + h
+    zmin_run = y[0]
+    zmax_run = y[0]
+    zdmin_run = y[1]
+    y_new = np.empty(n_st)
+    rec = np.empty(N_REC)
+    nosamp = np.zeros(0)
+    samp = np.zeros((0, 2))
+    stimes = np.empty(spp)
+    nring = max_cycle + 1
+    if spp > 0:
+        for i in range(n_st):
+            ring_y[0, i] = y[i]
+    xs = np.empty(2)
+    cap = ev.shape[0]
+    n_ev = 0
+    nfev = 0
+    nsteps = 0
+    status = _NOT_PERIODIC
+    cycle = 0
+    path = PATH_MARCH
+    first_valid = 0
+    jumped = False
+    n = 0
+    t_end = 0.0
+    for n in range(1, max_periods + 1):
+        evv = ev[min(n_ev, cap):]
+        if spp > 0:
+            for i in range(spp):
+                stimes[i] = (n - 1) * tau + i * (tau / spp)
+            st = advance(p, y, contact, h, (n - 1) * tau, n * tau, rtol, atol, stimes, stop_pen, evv,
+                         ring_s[(n - 1) % max_cycle], y_new, rec, stepper)
+        else:
+            st = advance(p, y, contact, h, (n - 1) * tau, n * tau, rtol, atol, nosamp, stop_pen, evv, samp, y_new,
+                         rec, stepper)
+        n_ev += int(rec[Rec.N_EVENTS])
+        nfev += int(rec[Rec.NFEV])
+        nsteps += int(rec[Rec.NSTEPS])
+        zmin_run = min(zmin_run, rec[Rec.ZMIN])
+        zmax_run = max(zmax_run, rec[Rec.ZMAX])
+        zdmin_run = min(zdmin_run, rec[Rec.ZDMIN])
+        t_end = rec[Rec.T]
+        if rec[Rec.STOPPED] != 0.0 or st != _OK:
+            status = _STOPPED if st == _OK else st
+            for i in range(n_st):
+                y_out[i] = y_new[i]
+            cycle = 0
+            break
+        for i in range(n_st):
+            y[i] = y_new[i]
+        if spp > 0:
+            for i in range(n_st):
+                ring_y[n % nring, i] = y[i]
+        contact, h = int(rec[Rec.CONTACT]), int(rec[Rec.H])
+        sz[n] = y[0]
+        szd[n] = y[1]
+        smode[n] = 2 * contact + h
+        rng[n - 1, 0] = rec[Rec.ZMIN]
+        rng[n - 1, 1] = rec[Rec.ZMAX]
+        rng[n - 1, 2] = rec[Rec.ZDMIN]
+        rng[n - 1, 3] = rec[Rec.ZDMAX]
+        # after a Newton update only the one-period cycle it solved for is accepted, until
+        # the march has run long enough to see longer cycles on its own
+        mc = 1 if (jumped and n - first_valid <= 2 * max_cycle) else max_cycle
+        cycle = _steady_cycle(sz, szd, smode, rng, n, tol, mc, first_valid)
+        if cycle and not (jumped and n == first_valid + 1):
+            status = _OK
+            if jumped:
+                path = PATH_SHOOTING
+            break
+        # right after a Newton update, F(x*) = x* is checked once more by the next period
+        # (the verification period; a repeating state that is not attracting fails it)
+        cycle = 0
+        if shoot and n >= 3 and n - 3 >= first_valid and n < max_periods:
+            if smode[n] == smode[n - 1] and smode[n] == smode[n - 2] and smode[n] == smode[n - 3]:
+                rz = rng[n - 1, 1] - rng[n - 1, 0]
+                rzd = rng[n - 1, 3] - rng[n - 1, 2]
+                if rz > 0 and rzd > 0 and _extrapolate(sz, szd, n, rz, rzd, xs):
+                    # Newton update of (z, z'); the running integrals are not part of the map
+                    y[0] = xs[0]
+                    y[1] = xs[1]
+                    if spp > 0:
+                        ring_y[n % nring, 0] = y[0]
+                        ring_y[n % nring, 1] = y[1]
+                    sz[n] = y[0]
+                    szd[n] = y[1]
+                    first_valid = n
+                    jumped = True
+    if status == _OK or status == _NOT_PERIODIC:
+        for i in range(n_st):
+            y_out[i] = y[i]
+    if n_ev > cap and (status == _OK or status == _NOT_PERIODIC):
+        status = _TOO_MANY
+    info[Info.PERIODS] = n
+    info[Info.CYCLE] = cycle
+    info[Info.CONTACT] = contact
+    info[Info.H] = h
+    info[Info.ZMIN_RUN] = zmin_run
+    info[Info.ZMAX_RUN] = zmax_run
+    info[Info.NFEV] = nfev
+    info[Info.NSTEPS] = nsteps
+    info[Info.N_EVENTS] = n_ev
+    info[Info.PATH] = path
+    info[Info.T_END] = t_end
+    info[Info.ZDMIN_RUN] = zdmin_run
+    return status
+
+
+@kernel
+def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_tail, win_t, win_s, y_ends, rec):
+    """The averaging window after a steady run of n periods with cycle ``cycle``: the last
+    ``cycle`` periods from the ring buffers, then cycle*(average_cycles-1) more periods
+    integrated here. Writes the window's sample times and (z, z') to win_t, win_s (length
+    (cycle*average_cycles)*spp + 1), its start and end states to y_ends (2, N_STATE), the
+    record of the extra integration to ``rec`` (:class:`Rec`; zeros when there is none) and
+    returns (status, zmin_win, zmax_win)."""
+    tau = q[Q.TAU_M]
+    spp = int(q[Q.SPP])
+    max_cycle = int(q[Q.MAX_CYCLE])
+    extra = cycle * (int(q[Q.AVERAGE_CYCLES]) - 1)
+    ns = (cycle + extra) * spp
+    for idx in range(cycle):
+        j = n - cycle + 1 + idx
+        src = ring_s[(j - 1) % max_cycle]
+        for i in range(spp):
+            win_t[idx * spp + i] = (j - 1) * tau + i * (tau / spp)
+            win_s[idx * spp + i, 0] = src[i, 0]
+            win_s[idx * spp + i, 1] = src[i, 1]
+    for i in range(m.N_STATE):
+        y_ends[0, i] = ring_y[(n - cycle) % (max_cycle + 1), i]
+        y_ends[1, i] = y_march[i]
+    zmin = np.inf
+    zmax = -np.inf
+    for k in range(n - cycle, n):
+        zmin = min(zmin, rng[k, 0])
+        zmax = max(zmax, rng[k, 1])
+    for i in range(rec.shape[0]):
+        rec[i] = 0.0
+    st = _OK
+    if extra > 0:
+        rtol = q[Q.RTOL]
+        m0 = cycle * spp
+        for idx in range(extra):
+            j = n + 1 + idx
+            for i in range(spp):
+                win_t[m0 + idx * spp + i] = (j - 1) * tau + i * (tau / spp)
+        y_end = np.empty(m.N_STATE)
+        st = advance(p, y_march, contact, h, n * tau, (n + extra) * tau, rtol, rtol * state_scales(p),
+                     win_t[m0:ns], False, ev_tail, win_s[m0:ns], y_end, rec, int(q[Q.STEPPER]))
+        for i in range(m.N_STATE):
+            y_ends[1, i] = y_end[i]
+        zmin = min(zmin, rec[Rec.ZMIN])
+        zmax = max(zmax, rec[Rec.ZMAX])
+    win_t[ns] = (n + extra) * tau
+    win_s[ns, 0] = y_ends[1, 0]
+    win_s[ns, 1] = y_ends[1, 1]
+    return st, zmin, zmax
+
+
+@kernel
+def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng):
+    """One run of the rule at C_c = c: a sampled march from rest. Returns (status, depth): the
+    deepest excursion into the contact band after the start, (z0 + delta_c) - min z [m], from
+    the run's minima of z (the events where z' turns positive); inf when the flap went through
+    the band, -inf when it never came down to a minimum."""
+    p[m.P_CC] = c
+    st = steady(p, q, False, False, int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
+    if st == _PENETRATED:
+        return st, np.inf
+    n_ev = int(info[Info.N_EVENTS])
+    if n_ev > ev.shape[0]:
+        return st, p[m.P_Z0] + p[m.P_BAND] - info[Info.ZMIN_RUN]
+    zmin = np.inf
+    for i in range(n_ev):
+        kind = int(ev[i, 1])
+        if (kind == m.EV_EXIT_ZD or kind == m.EV_ZMIN) and ev[i, 0] > 0.0:  # not the start at rest
+            zmin = min(zmin, ev[i, 2])
+    return st, p[m.P_Z0] + p[m.P_BAND] - zmin
+
+
+@kernel
+def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
+    """The paper's rule for C_c (see the module's docstring); p[P_CC] is overwritten.
+
+    The answer is a point of the fixed grid g_k = c0 (1 + precision)^k (c0 = q[CC_GUESS], the
+    design's physical first guess): the smallest g_k whose run passes, shown by a passing run at
+    g_k and a failing one at g_(k-1). It is a property of the design alone, whatever the search
+    path (a warm start, either engine), within one precision step above the threshold.
+
+    The search predicts the threshold from the depth D of the deepest excursion into the band,
+    measured from its top z0 + delta_c (a fail is D > delta_c + tolerance, i.e. more than the
+    tolerance below z0): a damper stopping a mass m-bar arriving at speed v needs
+    D ~ m-bar v / C_c, so D ~ C_c^-b, b near 1, is smooth and monotone, and the secant in
+    (log C_c, log D) lands within a grid step or two. Runs through the band give no depth: the
+    next C_c is 4x larger, or the damper estimate m-bar |v| / D* from the fastest approach.
+    ``guess`` > 0: start one grid step below it (a neighbouring design's threshold), else at
+    c0; ``slope`` > 0: the b to use before two runs measure it (else 1).
+
+    res (6,): [C_c, its penetration below z0, solves, inactive (1: the floor c0 / 4^7 already
+    passes: no damping is needed), 1 when the buffers hold the run at the chosen C_c, b].
+    Returns the status of the chosen run, or NO_DAMPING."""
+    tol = p[m.P_PENTOL]
+    band = p[m.P_BAND]
+    target_depth = band + tol
+    c0 = q[Q.CC_GUESS]
+    lr = math.log1p(q[Q.PRECISION])
+    k_floor = -int(math.ceil(math.log(16384.0) / lr))  # g at or below c0 / 4^7: no damping needed
+    k_ceiling = int(math.ceil(30.0 * math.log(4.0) / lr))
+    b = slope if slope > 0.0 else 1.0
+    big = 1 << 40
+    kl = -big  # the largest grid index known to fail
+    kh = big  # the smallest grid index known to pass
+    d_hi = 0.0
+    st_hi = _OK
+    solves = 0
+    prev_x = 0.0
+    prev_d = 0.0
+    have_prev = False
+    last_k = big + 1  # grid index of the last run (big + 1: not a grid point)
+    x = math.log(guess / c0) / lr - 1.0 if guess > 0.0 else 0.0
+    k_next = int(math.ceil(x))
+    for _ in range(200):
+        k = max(k_next, k_floor)
+        c = c0 * math.exp(k * lr)
+        st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng)
+        solves += 1
+        if st != _OK and st != _NOT_PERIODIC and st != _PENETRATED:
+            res[2] = solves
+            return st  # the integration itself failed
+        last_k = k
+        if depth > target_depth:
+            kl = max(kl, k)
+        else:
+            if k < kh:
+                kh = k
+                d_hi = depth
+                st_hi = st
+            if k <= k_floor:
+                break  # passes at the floor: no damping is needed
+        if kh == kl + 1:
+            break
+        # slope of log D against log C_c from the last two runs with a depth
+        flat = False
+        if 0.0 < depth < np.inf:
+            if have_prev and k != prev_x:
+                bb = -math.log(depth / prev_d) / ((k - prev_x) * lr)
+                if bb > 0.05:
+                    b = bb
+                else:
+                    flat = True  # the depth hardly follows C_c here: no power law to go by
+            prev_x = k
+            prev_d = depth
+            have_prev = True
+        # the next grid point: the first at or above the threshold the power law predicts, taken
+        # from the fail side when the run just made passed (so the answer's run comes last)
+        step4 = int(math.ceil(math.log(4.0) / lr))
+        if 0.0 < depth < np.inf and not flat:
+            x_est = k + math.log(depth / target_depth) / (b * lr)
+            k_next = int(math.ceil(x_est))
+            if k_next - 1 > kl and k_next - 1 != k:
+                k_next -= 1  # the expected fail first, so that the answer's run comes last
+            elif k_next == k and depth <= target_depth:
+                k_next = k - 1  # this run is the candidate: check the point below it
+            k_next = min(max(k_next, k - 4 * step4), k + 4 * step4)
+        elif depth > target_depth:
+            k_next = k + step4
+            if depth == np.inf:  # through the wall: at least the damper estimate m-bar |v| / D*
+                c_est = 1.1 * p[m.P_MBAR] * abs(info[Info.ZDMIN_RUN]) / target_depth
+                if c_est > 0.0:
+                    k_next = max(k_next, int(math.ceil(math.log(c_est / c0) / lr)))
+        elif depth > 0.0:
+            k_next = k - step4
+        else:
+            k_next = k_floor  # never came down: no damping may be needed
+        # stay inside the bracket; when the aim leaves it, bisect the indices
+        if k_next <= kl or k_next >= kh:
+            if kl > -big and kh < big:
+                k_next = (kl + kh) // 2
+                if k_next <= kl:
+                    k_next = kl + 1
+            elif k_next <= kl:
+                k_next = kl + 1
+            else:
+                k_next = kh - 1
+        if k_next > k_ceiling:
+            res[0] = c0 * math.exp(k_next * lr)
+            res[2] = solves
+            return _NO_DAMPING
+    if kh >= big:
+        res[0] = c0 * math.exp(last_k * lr)
+        res[2] = solves
+        return _NO_DAMPING
+    c_hi = c0 * math.exp(max(kh, k_floor) * lr)
+    res[0] = c_hi
+    res[1] = max(0.0, d_hi - band)
+    res[2] = solves
+    res[3] = 1.0 if kh <= k_floor else 0.0
+    res[4] = 1.0 if last_k == kh else 0.0
+    res[5] = b
+    p[m.P_CC] = c_hi
+    return st_hi
+
+
+@kernel
+def _robot_energy(win_t, tps, t0, T, cycle_time, f, omega, nfl):
+    """Energy per revolution absorbed by the robot: flap j, at angle 2 pi j / n_flaps, sees the
+    flap-0 torque delayed by j/(n_flaps f); the Heaviside of eq. (12) acts on the sum. Exact
+    (n_flaps times the flap's) when every delay is a whole number of cycles."""
+    trivial = True
+    for j in range(nfl):
+        fr = (j / (nfl * f)) / cycle_time
+        if abs(fr - round(fr)) > 1e-12 + 1e-5 * abs(round(fr)):
+            trivial = False
+    if trivial:
+        return -1.0  # the caller uses n_flaps x the flap's energy
+    nt = win_t.shape[0] - 1
+    ts = np.empty(nt)
+    for i in range(nt):
+        ts[i] = win_t[i] - t0
+    tot = np.zeros(nt)
+    for j in range(nfl):
+        s = j / (nfl * f)
+        for i in range(nt):
+            tot[i] += _interp_periodic((ts[i] - s) % T, ts, tps[:nt], T)
+    dt = ts[1] - ts[0]
+    e = 0.0
+    for i in range(nt):
+        e += max(-tot[i] * omega, 0.0)
+    return e * dt / T / f
+
+
+@kernel
+def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, ev, n_ev, sc):
+    """Every scalar output (:class:`magswim.analysis.outputs.SC`) of a steady window."""
+    t0 = win_t[0]
+    t1 = win_t[win_t.shape[0] - 1]
+    z0 = p[m.P_Z0]
+    f = q[Q.FREQUENCY]
+    T = t1 - t0
+    per_rev = (1.0 / f) / T
+    d = np.empty(m.N_STATE)
+    for i in range(m.N_STATE):
+        d[i] = y_ends[1, i] - y_ends[0, i]
+    omega = p[m.P_OMEGA]
+    ns = win_t.shape[0]
+    o = np.empty(m.N_OUT)
+    pabs_max = -np.inf
+    tp_min = np.inf
+    tc_min = np.inf
+    tip_max = -np.inf
+    tip_min = np.inf
+    tps = np.empty(ns)
+    for i in range(ns):
+        m.outputs(win_t[i], win_s[i, 0], win_s[i, 1], p, o)
+        pabs_max = max(pabs_max, o[12])
+        tp_min = min(tp_min, o[4])
+        tc_min = min(tc_min, o[5])
+        tip_max = max(tip_max, o[8])
+        tip_min = min(tip_min, o[8])
+        tps[i] = o[4]
+    e_flap = d[6] * per_rev
+    nfl = int(q[Q.N_FLAPS])
+    e_robot = _robot_energy(win_t, tps, t0, T, cycle * q[Q.TAU_M], f, omega, nfl)
+    if e_robot < 0.0:
+        e_robot = nfl * e_flap
+    e_fr, peak_fr, ppeak_fr = frozen_summary(p)
+    beats = count_beats(ev, n_ev, z0, q[Q.BEAT_THRESHOLD], t0, t1)
+    mv = q[Q.VIRTUAL_MASS]
+    sc[SC.frequency_Hz] = f
+    sc[SC.thrust_per_flap_N] = mv * d[5] / T
+    sc[SC.thrust_total_N] = nfl * mv * d[5] / T
+    sc[SC.energy_per_revolution_per_flap_J] = e_flap
+    sc[SC.energy_per_revolution_robot_J] = e_robot
+    sc[SC.mean_absorbed_power_per_flap_W] = d[6] / T
+    sc[SC.peak_absorbed_power_per_flap_W] = pabs_max
+    sc[SC.peak_torque_moving_Nm] = max(0.0, -tp_min)
+    sc[SC.mean_torque_moving_Nm] = -d[8] / (omega * T)
+    sc[SC.peak_torque_complete_Nm] = max(0.0, -tc_min)
+    sc[SC.motor_work_per_revolution_per_flap_J] = d[7] * per_rev
+    sc[SC.motor_work_per_revolution_paper_torque_per_flap_J] = d[8] * per_rev
+    sc[SC.flap_dissipation_per_revolution_J] = (d[3] + d[4]) * per_rev
+    sc[SC.magnetic_work_per_revolution_J] = d[2] * per_rev
+    sc[SC.contact_dissipation_per_revolution_J] = d[4] * per_rev
+    sc[SC.peak_torque_frozen_Nm] = peak_fr
+    sc[SC.energy_per_revolution_frozen_per_flap_J] = e_fr
+    sc[SC.peak_absorbed_power_frozen_W] = ppeak_fr
+    sc[SC.beats_per_minute] = 60.0 * beats / T
+    sc[SC.amplitude_m] = zmax_win - zmin_win
+    sc[SC.max_deflection_m] = zmax_win - z0
+    sc[SC.tip_amplitude_m] = tip_max - tip_min
+    sc[SC.max_penetration_m] = max(0.0, z0 - zmin_run)
+    sc[SC.contact_damping_Ns_per_m] = p[m.P_CC]
+    sc[SC.initial_phase_rad] = p[m.P_PHI0]
+    sc[SC.periods_to_steady_state] = n
+    sc[SC.cycle_periods] = cycle
+    sc[SC.tau_m_s] = q[Q.TAU_M]
+    sc[SC.tau_p_s] = q[Q.TAU_P]
+    sc[SC.reynolds_estimate] = q[Q.REYNOLDS]
+    sc[SC.energy_per_revolution_frozen_robot_J] = frozen_robot_energy(p, nfl, e_fr)
+
+
+@kernel
+def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
+    """One design, whole: the initial phase, C_c (the rule when q[AUTO], starting from ``guess``
+    and ``slope`` when > 0), the steady state, the window and every scalar.
+
+    p_in: packed parameters (not modified); ev: (cap, 4) event buffer; sc (N_SC,): the scalars
+    (NaN where undefined); stats (:class:`Stats`). win_t, win_s, y_ends: the window's samples
+    and end states, written when win_t is long enough (Stats.N_SAMPLES says how many).
+    Returns the status code."""
+    p = p_in.copy()
+    for i in range(sc.shape[0]):
+        sc[i] = np.nan
+    for i in range(stats.shape[0]):
+        stats[i] = 0.0
+    if q[Q.PHASE_AUTO] != 0.0:
+        p[m.P_PHI0] = initial_phase(p)
+    maxp = int(q[Q.MAX_PERIODS])
+    maxc = int(q[Q.MAX_CYCLE])
+    spp = int(q[Q.SPP])
+    y = np.empty(m.N_STATE)
+    info = np.empty(N_INFO)
+    ring_s = np.empty((maxc, spp, 2))
+    ring_y = np.empty((maxc + 1, m.N_STATE))
+    rng = np.empty((maxp, 4))
+    sc[SC.frequency_Hz] = q[Q.FREQUENCY]
+    sc[SC.initial_phase_rad] = p[m.P_PHI0]
+    have_run = False
+    st_run = _OK
+    if q[Q.AUTO] != 0.0:
+        res = np.zeros(6)
+        st = contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res)
+        stats[Stats.CC_SOLVES] = res[2]
+        if st == _NO_DAMPING:
+            sc[SC.contact_damping_Ns_per_m] = np.nan
+            stats[Stats.STATUS] = st
+            return st
+        stats[Stats.CC_SLOPE] = res[5]
+        stats[Stats.CC_INACTIVE] = res[3]
+        have_run = res[4] != 0.0
+        st_run = st
+        p[m.P_CC] = res[0]
+    sc[SC.contact_damping_Ns_per_m] = p[m.P_CC]
+    if not have_run:
+        # fixed C_c: march with shooting; the rule's choice: its march, run again
+        st_run = steady(p, q, False, q[Q.SHOOT] != 0.0 and q[Q.AUTO] == 0.0, spp, ev, y, info, ring_s, ring_y, rng)
+    n = int(info[Info.PERIODS])
+    cycle = int(info[Info.CYCLE])
+    n_ev = int(info[Info.N_EVENTS])
+    stats[Stats.PERIODS] = n
+    stats[Stats.CYCLE] = cycle
+    stats[Stats.PATH] = info[Info.PATH]
+    stats[Stats.NFEV] = info[Info.NFEV]
+    stats[Stats.NSTEPS] = info[Info.NSTEPS]
+    stats[Stats.PENETRATION] = max(0.0, p[m.P_Z0] - info[Info.ZMIN_RUN])
+    if st_run != _OK and st_run != _NOT_PERIODIC:
+        stats[Stats.STATUS] = st_run
+        return st_run
+    if cycle == 0:
+        cycle = min(maxc, n)
+    extra = cycle * (int(q[Q.AVERAGE_CYCLES]) - 1)
+    ns = (cycle + extra) * spp + 1
+    wt = win_t if win_t.shape[0] >= ns else np.empty(ns)
+    ws = win_s if win_s.shape[0] >= ns else np.empty((ns, 2))
+    ye = y_ends if y_ends.shape[0] >= 2 else np.empty((2, m.N_STATE))
+    cap = ev.shape[0]
+    rec = np.empty(N_REC)
+    st_w, zmin_win, zmax_win = steady_window(p, q, n, cycle, int(info[Info.CONTACT]), int(info[Info.H]), y, ring_s,
+                                              ring_y, rng, ev[min(n_ev, cap):], wt[:ns], ws[:ns], ye, rec)
+    stats[Stats.NFEV] += rec[Rec.NFEV]
+    stats[Stats.NSTEPS] += rec[Rec.NSTEPS]
+    n_ev += int(rec[Rec.N_EVENTS])
+    stats[Stats.N_EVENTS] = n_ev
+    stats[Stats.WINDOW_START] = wt[0]
+    stats[Stats.WINDOW_END] = wt[ns - 1]
+    if st_w != _OK:
+        stats[Stats.STATUS] = st_w
+        return st_w
+    if n_ev > cap:
+        stats[Stats.STATUS] = _TOO_MANY
+        return _TOO_MANY
+    if win_t.shape[0] >= ns:
+        stats[Stats.N_SAMPLES] = ns
+    zmin_run = info[Info.ZMIN_RUN]
+    if zmin_win < zmin_run:
+        zmin_run = zmin_win
+    scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, wt[:ns], ws[:ns], ye, ev, n_ev, sc)
+    stats[Stats.STATUS] = st_run
+    return st_run
+
+
+@parallel_kernel
+def solve_batch(P, Q_, ev_cap, SC_, STATS, warm):
+    """solve_design for every row of P (parameters, padded) and Q_ (settings), in parallel
+    blocks; with ``warm``, each auto-C_c design of a block starts the rule from its neighbours'
+    thresholds (the previous one's, extrapolated from the one before) and slope. The rule's
+    answer is a point of each design's own grid, so the warm start changes the number of runs,
+    not the answer."""
+    nd = P.shape[0]
+    # one event buffer per block of designs, not per design: a large allocation per design
+    # (mmap/munmap and page faults) serialises the threads
+    nblock = min(nd, max(64, nd // 16)) if nd > 0 else 0
+    for b in prange(nblock):
+        _solve_block(P, Q_, ev_cap, SC_, STATS, warm, b * nd // nblock, (b + 1) * nd // nblock)
+
+
+@kernel
+def solve_batch_serial(P, Q_, ev_cap, SC_, STATS, warm):
+    """solve_batch on one thread (one block)."""
+    _solve_block(P, Q_, ev_cap, SC_, STATS, warm, 0, P.shape[0])
+
+
+@kernel
+def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
+    ev = np.empty((ev_cap, 4))
+    no_t = np.empty(0)
+    no_s = np.empty((0, 2))
+    no_y = np.empty((0, m.N_STATE))
+    c1 = -1.0  # the thresholds of the previous two auto designs of the block
+    c2 = -1.0
+    b_prev = -1.0
+    for i in range(i0, i1):
+        guess = -1.0
+        if warm and c1 > 0.0:
+            # the neighbour's threshold, extrapolated geometrically from the two before (a sweep
+            # moves smoothly), at most a factor 2 away from the neighbour's
+            guess = c1 if c2 <= 0.0 else c1 * min(2.0, max(0.5, c1 / c2))
+        st = solve_design(P[i], Q_[i], ev, SC_[i], STATS[i], no_t, no_s, no_y, guess, b_prev)
+        if Q_[i, Q.AUTO] != 0.0:
+            if (st == _OK or st == _NOT_PERIODIC) and STATS[i, Stats.CC_INACTIVE] == 0.0:
+                c2 = c1
+                c1 = SC_[i, SC.contact_damping_Ns_per_m]
+                b_prev = STATS[i, Stats.CC_SLOPE]
+            else:
+                c1 = c2 = b_prev = -1.0
+
+
+#: the pipeline functions that reach the integrator (and so are rebound by :func:`interpreted`)
+_CALLS_ADVANCE = ("steady", "steady_window", "_rule_run", "contact_rule", "solve_design")
+_INTERPRETED: dict = {}
+
+
+def interpreted(advance_fn) -> types.SimpleNamespace:
+    """The pipeline's own source run by the Python interpreter with ``advance_fn`` (the engine
+    contract of :mod:`magswim.engine._loop`) as the integrator: each function that reaches the
+    integrator is rebuilt from its code object over a namespace where ``advance`` is
+    ``advance_fn``. Returns a namespace with those functions (``solve_design``, ...)."""
+    key = id(advance_fn)
+    if key in _INTERPRETED:
+        return _INTERPRETED[key][1]
+    namespace = dict(globals())
+    namespace["advance"] = advance_fn
+    funcs = {}
+    for name in _CALLS_ADVANCE:
+        src = getattr(globals()[name], "py_func", globals()[name])
+        funcs[name] = types.FunctionType(src.__code__, namespace, name, src.__defaults__, src.__closure__)
+    namespace.update(funcs)
+    ns = types.SimpleNamespace(**funcs)
+    _INTERPRETED[key] = (advance_fn, ns)
+    return ns
+
+
+# ------------------------------------------------------------------ one design from Python
+#: rows of the event buffer of one solve (grown when a run needs more)
+EVENT_ROWS = 16384
+_MAX_EVENT_ROWS = 1 << 22
+_MAX_WINDOW = 1 << 22  # window samples allocated up front; a second pass beyond
+
+
+@dataclass
+class Solution:
+    """What :func:`solve` returns for one design (SI)."""
+
+    code: int  # magswim.engine.status.Status
+    status: str
+    message: str
+    scalars: dict  # name -> value (magswim.analysis.outputs.OUTPUTS), the defined ones
+    stats: np.ndarray  # Stats layout
+    p: np.ndarray  # the parameters of the reported run (its C_c and initial phase)
+    window_t: np.ndarray  # the window's sample times (empty when not solved)
+    window_zzd: np.ndarray  # (n, 2): z, z' at those times
+    y_ends: np.ndarray  # (2, N_STATE): the state at the window's start and end
+    events: np.ndarray  # (n, 4): t, kind, z, z' of the whole reported run
+
+    @property
+    def steady(self) -> bool:
+        return self.code == _OK
+
+    @property
+    def solved(self) -> bool:
+        return self.window_t.shape[0] > 0
+
+    def stat(self, field: Stats) -> float:
+        return float(self.stats[field])
+
+
+def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None, p=None) -> Solution:
+    """Run the pipeline on ``design`` with ``engine`` (a name or an :class:`magswim.engine.Engine`;
+    default the design's ``solver.engine``). ``shoot=False``: a plain march at fixed C_c;
+    ``stepper``: override ``solver.contact_stepper``; ``p``: packed parameters to use instead
+    of the design's (tests)."""
+    eng = get_engine(engine or design.solver.engine) if not hasattr(engine, "advance") else engine
+    fn = solve_design if eng.compiled else interpreted(eng.advance).solve_design
+    p = parameters(design) if p is None else np.asarray(p, dtype=float)
+    q = settings(design, stepper)
+    if not shoot:
+        q[Q.SHOOT] = 0.0
+    sol = design.solver
+    n_win = sol.max_cycle * sol.average_cycles * sol.samples_per_period + 1
+    if n_win > _MAX_WINDOW:  # the usual one-period cycle first; a second pass when it is longer
+        n_win = sol.average_cycles * sol.samples_per_period + 1
+    rows = EVENT_ROWS
+    while True:
+        ev = np.empty((rows, 4))
+        sc = np.full(N_SC, np.nan)
+        stats = np.zeros(N_STATS)
+        win_t = np.empty(n_win)
+        win_s = np.empty((n_win, 2))
+        y_ends = np.empty((2, m.N_STATE))
+        code = int(fn(p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0))
+        n_ev = int(stats[Stats.N_EVENTS])
+        if code == _TOO_MANY and n_ev > rows and rows < _MAX_EVENT_ROWS:
+            rows = min(_MAX_EVENT_ROWS, 4 * n_ev)
+            continue
+        if code in (_OK, _NOT_PERIODIC) and stats[Stats.N_SAMPLES] == 0:
+            cycle = int(stats[Stats.CYCLE]) or min(sol.max_cycle, int(stats[Stats.PERIODS]))
+            n_win = cycle * sol.average_cycles * sol.samples_per_period + 1
+            if q[Q.AUTO]:  # the rule's choice is a march at that C_c: run it again, fixed
+                p = p.copy()
+                p[m.P_CC] = sc[SC.contact_damping_Ns_per_m]
+                q = q.copy()
+                q[Q.AUTO] = 0.0
+                q[Q.SHOOT] = 0.0
+            continue
+        break
+    status, message = describe(code, cycle=int(stats[Stats.CYCLE]), periods=int(stats[Stats.PERIODS]),
+                               max_periods=sol.max_periods, damping=sc[SC.contact_damping_Ns_per_m])
+    p_run = p.copy()
+    if not math.isnan(sc[SC.contact_damping_Ns_per_m]):
+        p_run[m.P_CC] = sc[SC.contact_damping_Ns_per_m]
+    p_run[m.P_PHI0] = sc[SC.initial_phase_rad]
+    ns = int(stats[Stats.N_SAMPLES])
+    return Solution(code, status, message, scalars_from_row(sc), stats, p_run, win_t[:ns].copy(),
+                    win_s[:ns].copy(), y_ends.copy(), ev[:min(n_ev, rows)].copy())

@@ -1,0 +1,373 @@
+"""The shared segment and event loop of the compiled engine, over named steppers.
+
+:func:`advance` integrates the hybrid model of :mod:`magswim.physics.model` from t0 to t1
+in mode (contact, h): segment by segment, the mode fixed within a segment, every watched
+event located inside its step and the segment restarted in the new mode, samples taken
+from the steps' dense output. This is scipy's ``solve_ivp`` event handling (sign change of
+the event function between step ends, Brent's method on the dense output with
+xtol = rtol = 4 eps, the first terminal event ends the segment), compiled.
+
+The steps themselves come from a *stepper* (scipy's ``OdeSolver`` subclasses play this role),
+chosen by name through :data:`STEPPERS`:
+
+* ``"dopri5"``: Dormand-Prince 5(4) throughout (:mod:`._dopri5`): scipy's RK45 step for step;
+* ``"radau"`` (the default): Dormand-Prince, and once the impact transient of a wall contact
+  has decayed (a step accepted with h C_c / m-bar > :data:`SWITCH_HC`), Radau IIA for the
+  resting flap (:mod:`._radau`). An event inside a Radau step is located on the step's quintic
+  Hermite and the step retaken to end there; if that fails, the segment finishes with
+  Dormand-Prince steps.
+
+The contract every engine's ``advance`` keeps (the reference engine's is
+:func:`magswim.engine.reference.advance`): arguments
+``(p, y, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out,
+rec, stepper)``; events (t, kind, z, z') written to ``ev`` (all counted, those beyond its
+length dropped), (z, z') at ``sample_t`` to ``samples``, the final state to ``y_out`` and the
+record of :class:`Rec` to ``rec``; returns the status code (:class:`magswim.engine.status.Status`).
+All SI.
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+import numpy as np
+from numba import njit
+
+from ..physics import model as m
+from . import _dopri5, _radau
+from ._common import EPS, N_BRENT, N_COUNT, Count, brent_next, brent_start
+from .status import Status
+
+#: the steppers, by the name ``solver.contact_stepper`` takes
+DOPRI5 = 0
+RADAU = 1
+STEPPERS = {"dopri5": DOPRI5, "radau": RADAU}
+
+#: a Dormand-Prince step accepted in contact with h C_c / m-bar above this is at its stability
+#: limit (DP5's real stability interval ends at -3.3), so the impact transient has decayed below
+#: the tolerance: the rest of the contact segment is stepped with Radau IIA.
+SWITCH_HC = 2.0
+
+_ST_OK = int(Status.OK)
+_ST_PENETRATED = int(Status.PENETRATED)
+_ST_FAILED = int(Status.STEP_FAILED)
+_ST_TOO_MANY = int(Status.TOO_MANY_EVENTS)
+
+
+class Rec(IntEnum):
+    """What one :func:`advance` records (float array of :data:`N_REC`)."""
+
+    T = 0  # time reached (t1, or earlier when a terminal event stopped the run)
+    CONTACT = 1  # mode at the end
+    H = 2
+    N_EVENTS = 3  # events that occurred (those beyond the buffer are counted, not stored)
+    STOPPED = 4  # 1: a penetration event ended the interval
+    NFEV = 5
+    NSTEPS = 6
+    NREJECTED = 7
+    ZMIN = 8  # extrema of z and z' over the interval (step ends and events)
+    ZMAX = 9
+    ZDMIN = 10
+    ZDMAX = 11
+    CONTACT_STEPS = 12  # steps taken in contact mode
+    RADAU_STEPS = 13
+    RADAU_NFEV = 14
+    RADAU_FALLBACKS = 15  # Radau steps discarded for an event that could not be located on them
+
+
+N_REC = len(Rec)
+
+
+@njit(cache=True, nogil=True)
+def _event_at(kind, tt, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
+    """Event function on the dense output of the step: scipy's quartic (Dormand-Prince steps) or,
+    with ``herm``, the quintic Hermite of a Radau step (:func:`_radau.hermite`)."""
+    if herm:
+        _radau.hermite(tt, t_old, hh, y_old, f_old, y_new, f_new, buf)
+    else:
+        _dopri5.dense(tt, t_old, hh, y_old, Q, 2, buf)
+    return m.event_value(kind, tt, buf, p)
+
+
+@njit(cache=True, nogil=True)
+def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
+    """The root of event ``kind`` on the step's dense output in [xa, xb]: scipy's brentq
+    (xtol = rtol = 4 eps, as ``solve_ivp``), :func:`._common.brent_start`."""
+    s = np.empty(N_BRENT)
+    fa = _event_at(kind, xa, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
+    fb = _event_at(kind, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
+    done, x = brent_start(s, xa, xb, fa, fb, 4 * EPS, 4 * EPS)
+    while not done:
+        done, x = brent_next(s, _event_at(kind, x, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new))
+    return x
+
+
+@njit(cache=True, nogil=True)
+def _record_event(ev, n_ev, t, kind, z, zd):
+    if n_ev < ev.shape[0]:
+        ev[n_ev, 0] = t
+        ev[n_ev, 1] = kind
+        ev[n_ev, 2] = z
+        ev[n_ev, 3] = zd
+    return n_ev + 1
+
+
+@njit(cache=True, nogil=True)
+def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out, rec, stepper):
+    """Integrate from t0 to t1 [s] starting in mode (contact, h), restarting at every terminal
+    event in the new mode; ``stepper`` is a value of :data:`STEPPERS` (see the module's
+    docstring for the contract). Returns the status code."""
+    n = m.N_STATE
+    y = y_in.copy()
+    y_new = np.empty(n)
+    f = np.empty(n)
+    f_new = np.empty(n)
+    work = np.empty(n)
+    y_old = np.empty(n)
+    f_old = np.empty(n)
+    buf = np.zeros(n)
+    K = np.empty((7, n))
+    Q = np.empty((n, 4))
+    J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs = _radau.workspace()
+    cnt = np.zeros(N_COUNT, np.int64)
+    newton_tol = max(10 * EPS / rtol, min(0.03, rtol**0.5))
+    kinds = np.zeros(8, np.int64)
+    dirs = np.zeros(8, np.int64)
+    terms = np.zeros(8, np.int64)
+    g = np.empty(8)
+    g_new = np.empty(8)
+    roots = np.empty(8)
+    act = np.zeros(8, np.int64)
+    n_ev = 0
+    ns = sample_t.shape[0]
+    isamp = 0
+    while isamp < ns and sample_t[isamp] < t0:
+        isamp += 1
+    t = t0
+    zmin = zmax = y[0]
+    zdmin = zdmax = y[1]
+    nsteps = 0
+    csteps = 0
+    stopped = False
+    status = _ST_OK
+    first_step = -1.0
+    ok_loop = False
+    cdamp = p[m.P_CC] / p[m.P_MBAR]
+    n_radau = 0
+    n_radau_fev = 0
+    n_fallback = 0
+    terminated = False
+    term_kind = -1
+    for _seg in range(100000):
+        if t >= t1:
+            ok_loop = True
+            break
+        nw = m.watched_events(contact, h, stop_on_penetration, kinds, dirs, terms)
+        m.rhs(t, y, p, contact, h, f)
+        cnt[Count.NFEV] += 1
+        if first_step > 0.0:
+            h_abs = first_step
+        else:
+            h_abs = _dopri5.initial_step(t, y, t1, f, rtol, atol, p, contact, h, work, f_new)
+            cnt[Count.NFEV] += 1
+        for k in range(nw):
+            g[k] = m.event_value(kinds[k], t, y, p)
+        may_radau = stepper == RADAU and contact != 0 and cdamp > 0.0
+        radau = False
+        _radau.start_segment(rs)
+        seg_steps = 0
+        h_prev = 0.0  # size of the step before the current one
+        h_last = 0.0
+        terminated = False
+        term_kind = -1
+        while True:
+            min_step = 10 * abs(np.nextafter(t, np.inf) - t)
+            if h_abs < min_step:
+                h_abs = min_step
+            step_radau = radau
+            nf_before = cnt[Count.NFEV]
+            recompute_jac = False
+            if step_radau:
+                ok, t_new, hh, h_next, recompute_jac = _radau.step(t, y, f, h_abs, t1, min_step, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs,
+                                                                   y_new, f_new, work, rtol, atol, newton_tol, cnt)
+            else:
+                ok, t_new, hh, h_next = _dopri5.step(t, y, f, h_abs, t1, min_step, p, contact, h, K, y_new, f_new,
+                                                     work, rtol, atol, cnt)
+            if not ok:
+                status = _ST_FAILED
+                break
+            h_abs = hh
+            # ---- event functions at the step end
+            for k in range(nw):
+                if kinds[k] == m.EV_TORQUE and p[m.P_OMEGA] > 0.0:
+                    # the torque at the step end is in the derivative: f[8] = -T_paper omega
+                    # (same sign, so the same events; the root itself is found on event_value)
+                    g_new[k] = -f_new[8] / p[m.P_OMEGA]
+                else:
+                    g_new[k] = m.event_value(kinds[k], t_new, y_new, p)
+            na = 0
+            for k in range(nw):
+                up = g[k] <= 0 and g_new[k] >= 0
+                down = g[k] >= 0 and g_new[k] <= 0
+                if (up and dirs[k] > 0) or (down and dirs[k] < 0) or ((up or down) and dirs[k] == 0):
+                    act[na] = k
+                    na += 1
+            if step_radau:
+                n_radau_fev += cnt[Count.NFEV] - nf_before
+            r_event = -1
+            if step_radau and na > 0:
+                # an event inside a Radau step: its root on the step's quintic Hermite, then the
+                # step is taken again to end exactly there (order 5 at the event)
+                all_term = True
+                for a in range(na):
+                    if not terms[act[a]]:
+                        all_term = False
+                located = False
+                if all_term:
+                    t_e = t_new
+                    for a in range(na):
+                        r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, True, f, y_new, f_new)
+                        if a == 0 or r < t_e:
+                            t_e = r
+                            r_event = kinds[act[a]]
+                    h_e = t_e - t
+                    if h_e > 0.0:
+                        nf_before = cnt[Count.NFEV]
+                        if _radau.restep(t, y, f, t_e, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, f_new, work, rtol, atol,
+                                         newton_tol, cnt):
+                            located = True
+                            t_new = t_e
+                            hh = h_e
+                            recompute_jac = False
+                        n_radau_fev += cnt[Count.NFEV] - nf_before
+                if not located:
+                    # discard the step and finish the segment with Dormand-Prince steps, which
+                    # locate the event as the reference does
+                    radau = False
+                    may_radau = False
+                    h_abs = min(h_abs, SWITCH_HC / cdamp)
+                    n_fallback += 1
+                    continue
+                na = 0
+            nsteps += 1
+            seg_steps += 1
+            if contact:
+                csteps += 1
+            h_prev = h_last
+            h_last = hh
+            t_old = t
+            if step_radau:
+                n_radau += 1
+                _radau.accept(t, hh, y, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, t_new, y_new, f_new, p, contact, h, atol, rtol,
+                              recompute_jac, work, cnt)
+            for i in range(n):
+                y_old[i] = y[i]
+                y[i] = y_new[i]
+                f_old[i] = f[i]
+                f[i] = f_new[i]
+            t = t_new
+            t_end = t
+            h_abs = h_next
+            have_q = False
+            # ---- events inside a Dormand-Prince step
+            if na > 0:
+                _dopri5.make_q(K, Q, n)
+                have_q = True
+                for a in range(na):
+                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, False, f_old, y, f)
+                # sort the active events by root (insertion sort, few entries)
+                for a in range(1, na):
+                    r = roots[a]
+                    e = act[a]
+                    b = a - 1
+                    while b >= 0 and roots[b] > r:
+                        roots[b + 1] = roots[b]
+                        act[b + 1] = act[b]
+                        b -= 1
+                    roots[b + 1] = r
+                    act[b + 1] = e
+                for a in range(na):
+                    k = act[a]
+                    _dopri5.dense(roots[a], t_old, hh, y_old, Q, 2, buf)
+                    n_ev = _record_event(ev, n_ev, roots[a], kinds[k], buf[0], buf[1])
+                    zmin = min(zmin, buf[0])
+                    zmax = max(zmax, buf[0])
+                    if terms[k]:
+                        terminated = True
+                        term_kind = kinds[k]
+                        t_end = roots[a]
+                        _dopri5.dense(t_end, t_old, hh, y_old, Q, n, y)
+                        break
+            if r_event >= 0:
+                n_ev = _record_event(ev, n_ev, t, r_event, y[0], y[1])
+                terminated = True
+                term_kind = r_event
+            # ---- samples in [t_old, t_end]
+            while isamp < ns and sample_t[isamp] <= t_end:
+                if step_radau:
+                    _radau.hermite(sample_t[isamp], t_old, hh, y_old, f_old, y, f, buf)
+                else:
+                    if not have_q:
+                        _dopri5.make_q(K, Q, n)
+                        have_q = True
+                    _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, 2, buf)
+                samples[isamp, 0] = buf[0]
+                samples[isamp, 1] = buf[1]
+                isamp += 1
+            zmin = min(zmin, y[0])
+            zmax = max(zmax, y[0])
+            zdmin = min(zdmin, y[1])
+            zdmax = max(zdmax, y[1])
+            if terminated:
+                t = t_end
+                break
+            for k in range(nw):
+                g[k] = g_new[k]
+            if t - t1 >= 0:
+                break
+            if may_radau and not radau and hh * cdamp > SWITCH_HC:
+                radau = True
+                _radau.begin(t, y, f, p, contact, h, atol, rtol, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, work, cnt)
+        if status != _ST_OK:
+            break
+        if n_ev > ev.shape[0]:
+            status = _ST_TOO_MANY
+            break
+        if terminated:
+            if term_kind == m.EV_PENETRATION:
+                stopped = True
+                ok_loop = True
+                break
+            if term_kind == m.EV_EXIT_BOTTOM:
+                stopped = True
+                status = _ST_PENETRATED
+                break
+            contact, h = m.mode_after(term_kind, contact, h)
+            first_step = -1.0
+            if seg_steps >= 2:
+                first_step = max(min(h_prev, t1 - t), 1e-14 * max(abs(t), 1.0))
+                if first_step > t1 - t:
+                    first_step = t1 - t
+            if t1 - t <= 1e-15 * max(abs(t1), 1.0):
+                t = t1
+    if not ok_loop and status == _ST_OK:
+        status = _ST_TOO_MANY
+    for i in range(n):
+        y_out[i] = y[i]
+    rec[Rec.T] = t
+    rec[Rec.CONTACT] = contact
+    rec[Rec.H] = h
+    rec[Rec.N_EVENTS] = n_ev
+    rec[Rec.STOPPED] = 1.0 if stopped else 0.0
+    rec[Rec.NFEV] = cnt[Count.NFEV]
+    rec[Rec.NSTEPS] = nsteps
+    rec[Rec.NREJECTED] = cnt[Count.NREJ]
+    rec[Rec.ZMIN] = zmin
+    rec[Rec.ZMAX] = zmax
+    rec[Rec.ZDMIN] = zdmin
+    rec[Rec.ZDMAX] = zdmax
+    rec[Rec.CONTACT_STEPS] = csteps
+    rec[Rec.RADAU_STEPS] = n_radau
+    rec[Rec.RADAU_NFEV] = n_radau_fev
+    rec[Rec.RADAU_FALLBACKS] = n_fallback
+    return status

@@ -1,0 +1,53 @@
+"""The one table of status codes and messages, shared by the integrators, the pipeline,
+the batch and the result (as scipy's ``MESSAGES`` dict serves every ``OdeSolver``).
+
+A code is what the compiled code returns; :data:`NAMES` gives the result's ``status``
+string and :data:`MESSAGES` the text (``str.format`` fields: ``cycle``, ``periods``,
+``max_periods``, ``damping``).
+"""
+
+from __future__ import annotations
+
+from enum import IntEnum
+
+
+class Status(IntEnum):
+    OK = 0  # periodic steady state found (an interval: integrated to its end)
+    NOT_PERIODIC = 1  # no periodic steady state within solver.max_periods
+    PENETRATED = 2  # fell through the contact band (below z0 - delta_c)
+    STOPPED = 3  # stopped at the first penetration beyond the tolerance (C_c search)
+    STEP_FAILED = 4  # required step size below the spacing of floating-point numbers
+    TOO_MANY_EVENTS = 5  # too many mode switches in one interval, or the event buffer is full
+    NO_DAMPING = 6  # the C_c rule found no damping that prevents penetration
+
+
+#: the result's ``status`` for each code
+NAMES = {
+    Status.OK: "ok",
+    Status.NOT_PERIODIC: "not_periodic",
+    Status.PENETRATED: "penetrated",
+    Status.STOPPED: "stopped",
+    Status.STEP_FAILED: "failed",
+    Status.TOO_MANY_EVENTS: "failed",
+    Status.NO_DAMPING: "failed",
+}
+
+#: the result's ``message`` for each code
+MESSAGES = {
+    Status.OK: "periodic steady state (cycle of {cycle} period(s)) after {periods} periods",
+    Status.NOT_PERIODIC: "no periodic steady state within solver.max_periods = {max_periods}",
+    Status.PENETRATED: "the flap magnet went through the wall (below z0 - delta_c): raise contact.damping",
+    Status.STOPPED: "stopped at the first penetration beyond the tolerance",
+    Status.STEP_FAILED: "integration failed: required step size is less than spacing between numbers",
+    Status.TOO_MANY_EVENTS: "integration failed: too many mode switches in one run (event buffer full)",
+    Status.NO_DAMPING: ("contact.damping: no C_c up to {damping:g} N s/m prevents penetration; "
+                        "set contact.damping to a number, or check rotor.closest_distance and the magnets"),
+}
+
+
+def describe(code: int, **fields) -> tuple[str, str]:
+    """(status, message) for ``code`` with the message's fields filled in."""
+    code = Status(int(code))
+    defaults = {"cycle": 0, "periods": 0, "max_periods": "?", "damping": float("nan")}
+    defaults.update(fields)
+    return NAMES[code], MESSAGES[code].format(**defaults)

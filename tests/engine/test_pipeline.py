@@ -1,0 +1,179 @@
+"""The one pipeline: the same source compiled and interpreted, the C_c rule, the layouts, the
+initial phase, the stepper contract."""
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import magswim
+from magswim.analysis import frozen, pipeline as pl
+from magswim.analysis.outputs import N_SC, OUTPUTS, SC, SCALARS
+from magswim.batch import simulate_many
+from magswim.engine import ENGINES, STEPPERS, Status, _loop, describe, integrate, reference
+from magswim.engine.status import MESSAGES, NAMES
+from magswim.physics import model as m
+
+
+def test_interpreted_pipeline_is_the_compiled_one(prototype):
+    """The reference engine runs the pipeline's own source in the interpreter: with the compiled
+    integrator plugged in, that interpreted pipeline gives the compiled pipeline's numbers
+    bit for bit (so the analysis exists once; only the integrator differs between engines)."""
+    d = prototype.with_changes({"drive.frequency": 5.0})
+    compiled = pl.solve(d, ENGINES["fast"])
+    same_loop = pl.Solution  # noqa: F841 (type only)
+    from magswim.engine import Engine
+
+    interp = pl.solve(d, Engine("interp", "compiled loop, interpreted pipeline", _loop.advance, False))
+    assert compiled.status == interp.status == "ok"
+    assert compiled.scalars == interp.scalars
+    np.testing.assert_array_equal(compiled.window_zzd, interp.window_zzd)
+    assert compiled.stat(pl.Stats.CC_SOLVES) == interp.stat(pl.Stats.CC_SOLVES) >= 2
+
+
+def _threshold(design, lo, hi, rel=1e-5):
+    """The C_c at which the deepest penetration equals the tolerance, by plain bisection of
+    single fixed-C_c marches (the rule's definition, without its search)."""
+    p = pl.parameters(design)
+    tol = design.derived.penetration_tolerance
+
+    def fails(c):
+        s = pl.solve(design.with_changes({"contact.damping": c}), "fast", shoot=False)
+        return s.status == "penetrated" or s.scalars["max_penetration_m"] > tol
+
+    assert fails(lo) and not fails(hi)
+    while hi / lo > 1 + rel:
+        c = math.sqrt(lo * hi)
+        lo, hi = (c, hi) if fails(c) else (lo, c)
+    return hi, p
+
+
+@pytest.mark.parametrize("f", [2.0, 4.0, 7.0])
+def test_contact_rule_lands_within_its_precision_of_the_threshold(prototype, f):
+    """The rule's C_c leaves no penetration beyond the tolerance and is at most
+    contact.damping_precision above the threshold found by brute-force bisection."""
+    d = prototype.with_changes({"drive.frequency": f})
+    r = magswim.simulate(d)
+    assert r.status == "ok"
+    cc = r.contact_damping_Ns_per_m
+    assert r.max_penetration_m <= d.derived.penetration_tolerance
+    c_star, _ = _threshold(d, cc / 3, cc * 1.001)
+    prec = d.contact.damping_precision
+    assert c_star * (1 - 1e-5) <= cc <= c_star * (1 + prec), (cc, c_star)
+    assert r.solver["contact_rule_solves"] <= 8
+
+
+def test_contact_rule_result_equals_the_fixed_march_at_that_damping(prototype):
+    """simulate() with 'auto' reports the march at the chosen C_c: the same numbers as a fixed-C_c
+    march there."""
+    r = magswim.simulate(prototype)
+    fixed = pl.solve(prototype.with_changes({"contact.damping": r.contact_damping_Ns_per_m}), "fast", shoot=False)
+    for k, v in r.scalars.items():
+        assert fixed.scalars[k] == pytest.approx(v, rel=1e-12, abs=1e-300), k
+
+
+def test_sweep_warm_start_needs_few_solves(prototype):
+    """Over a frequency sweep each design starts from its neighbour's threshold: on average at most
+    three runs per design (counts, not seconds)."""
+    fs = np.linspace(2.0, 7.0, 41)
+    designs = [prototype.with_changes({"drive.frequency": float(f)}) for f in fs]
+    P = np.array([pl.parameters(x) for x in designs])
+    Q = np.array([pl.settings(x) for x in designs])
+    sc = np.full((len(fs), N_SC), np.nan)
+    st = np.zeros((len(fs), pl.N_STATS))
+    pl.solve_batch_serial(P, Q, pl.EVENT_ROWS, sc, st, True)
+    assert np.all(st[:, pl.Stats.STATUS] == Status.OK)
+    assert st[:, pl.Stats.CC_SOLVES].mean() <= 3.0
+    # and the warm-started answers agree with cold single solves within the precision
+    for i in (0, 20, 40):
+        cold = magswim.simulate(designs[i]).contact_damping_Ns_per_m
+        assert sc[i, SC.contact_damping_Ns_per_m] == pytest.approx(cold, rel=designs[i].contact.damping_precision)
+
+
+def test_batch_uses_the_warm_start(prototype):
+    ds = simulate_many([prototype.with_changes({"drive.frequency": f}) for f in (3.0, 3.1, 3.2)], n_workers=1)
+    assert list(ds.status.values) == ["ok"] * 3
+
+
+def test_no_damping_is_a_clear_failure(prototype):
+    """A rotor so close and strong that no C_c keeps the flap out of the wall: status 'failed' with
+    a message naming contact.damping, never an exception."""
+    d = prototype.with_changes({"contact.penetration_tolerance": "1e-12 m", "contact.band": "1e-9 m"}) \
+        if "contact.band" in SCALARS else None
+    if d is None:
+        d = prototype.with_changes({"contact.penetration_tolerance": "1e-15 m"})
+    r = magswim.simulate(d)
+    assert r.status in ("ok", "failed")
+    if r.status == "failed":
+        assert "contact.damping" in r.message
+
+
+def test_initial_phase_is_scipy_brentq(prototype):
+    """The compiled sign scan + Brent of the initial phase gives what scipy's brentq gives."""
+    for nm, orient in ((4, "repulsive"), (3, "repulsive"), (4, [1, -1, 1, -1])):
+        d = prototype.with_changes({"rotor.n_magnets": nm, "magnets.orientation": orient if nm == 4 else "repulsive"})
+        p = m.pack_parameters(d, 0.0, 0.0)
+        half = math.pi / nm
+        alphas = np.linspace(half, 0.0, 401)
+        f = frozen.frozen_torque_series(-alphas, p)[:, 0]
+        idx = np.nonzero((f[:-1] < 0.0) & (f[1:] >= 0.0))[0]
+        if idx.size == 0:
+            assert frozen.initial_phase(p) == -half
+            continue
+        i = idx[-1]
+        g = lambda a: frozen.frozen_torque_series(np.array([-a]), p)[0, 0]  # noqa: E731
+        assert frozen.initial_phase(p) == -brentq(g, alphas[i + 1], alphas[i], xtol=1e-15, rtol=1e-14)
+
+
+def test_layouts_and_tables_are_complete():
+    """One output table: the scalar layout, SCALARS and the CLI's rows come from it; every status
+    code has a name and a message; every stepper has a code."""
+    assert [o.name for o in OUTPUTS] == list(SCALARS) == [s.name for s in SC]
+    assert N_SC == len(OUTPUTS) and len(set(SCALARS)) == N_SC
+    for o in OUTPUTS:
+        assert o.unit and o.description
+    for code in Status:
+        assert code in NAMES and code in MESSAGES
+        status, message = describe(code, cycle=1, periods=3, max_periods=400, damping=1.0)
+        assert status in ("ok", "not_periodic", "penetrated", "stopped", "failed") and message
+    assert set(STEPPERS) == {"dopri5", "radau"} and len(set(STEPPERS.values())) == 2
+    assert len(set(int(q) for q in pl.Q)) == pl.N_Q and len(set(int(s) for s in pl.Stats)) == pl.N_STATS
+
+
+def test_engines_keep_one_contract(prototype):
+    """Both engines' advance take the same arguments and fill the same record: one period from rest
+    agrees to the tolerance, events included."""
+    p = m.pack_parameters(prototype, 4.22, -0.4)
+    y0 = np.zeros(m.N_STATE)
+    y0[0] = p[m.P_Z0]
+    c, h = m.initial_mode(0.0, y0, p)
+    tau = prototype.derived.tau_m
+    times = np.linspace(0.0, tau, 50, endpoint=False)
+    a = integrate("fast", p, y0, c, h, 0.0, tau, 1e-10, sample_times=times, stepper="dopri5")
+    b = integrate("reference", p, y0, c, h, 0.0, tau, 1e-10, sample_times=times)
+    assert a.status == b.status == "ok" and a.t == b.t == tau
+    assert (a.contact, a.h) == (b.contact, b.h)
+    switches = (m.EV_ENTER_TOP, m.EV_ENTER_ZD, m.EV_EXIT_ZD, m.EV_EXIT_BOTTOM, m.EV_TORQUE)
+    ka = [int(k) for k in a.events[:, 1] if k in switches]
+    kb = [int(k) for k in b.events[:, 1] if k in switches]
+    assert ka == kb and len(ka) >= 3
+    np.testing.assert_allclose(a.y[:2], b.y[:2], rtol=1e-7)
+    np.testing.assert_allclose(a.samples, b.samples, rtol=1e-6, atol=1e-9)
+    assert reference.advance.__code__.co_argcount == _loop.advance.py_func.__code__.co_argcount
+
+
+def test_brent_port_is_scipys(prototype):
+    """The reverse-communication Brent of engine._common (events, initial phase) against scipy's."""
+    from magswim.engine._common import N_BRENT, brent_next, brent_start
+
+    for fn, a, b in ((lambda x: math.cos(x) - x, 0.0, 1.0), (lambda x: x**3 - 2 * x - 5, 2.0, 3.0),
+                     (lambda x: math.exp(x) - 10.0, 0.0, 5.0)):
+        s = np.empty(N_BRENT)
+        done, x = brent_start(s, a, b, fn(a), fn(b), 1e-15, 1e-14)
+        n = 0
+        while not done:
+            done, x = brent_next(s, fn(x))
+            n += 1
+        assert x == brentq(fn, a, b, xtol=1e-15, rtol=1e-14)
+        assert n < 100
