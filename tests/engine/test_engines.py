@@ -311,3 +311,30 @@ def test_radau_is_accurate_where_the_explicit_steps_pile_up(prototype):
     assert ra.solver["nsteps"] < 1000 < 100_000 < dp.solver["nsteps"]
     for k in KEYS + ("contact_dissipation_per_revolution_J",):
         assert _rel(ra.scalars[k], dp.scalars[k]) < 2e-7, k
+
+
+def test_two_torque_zeros_close_together_are_both_found():
+    """A design whose rotor torque changes sign twice within 0.9 ms, right before the wall contact:
+    both engines must find both zeros. (The scipy engine used to re-detect the first zero at the
+    start of the next segment, flip the Heaviside back and miss the second one, which put the
+    absorbed energy 2.5 % off; found by the random-design comparison.)"""
+    d = magswim.Design().with_changes({
+        "flap.length": 0.02787581458458039, "flap.width": 0.0078125, "flap.thickness": 0.002,
+        "flap.youngs_modulus": 1759986.0, "flap.magnet_position": 0.02592268958458039,
+        "magnets.dipole_moment": 0.005, "magnets.length": 0.00390625, "magnets.width": 0.00390625,
+        "magnets.thickness": 0.001953125, "rotor.n_magnets": 3, "rotor.closest_distance": 0.0025,
+        "fluid.drag_coefficient": 0.125, "drive.frequency": 5.625, "contact.damping": 1.0})
+    runs = [pl.solve(d, "fast", shoot=False, stepper="dopri5"), pl.solve(d, "reference", shoot=False)]
+    torque = []
+    for r in runs:
+        assert r.status == "ok"
+        t = r.events[r.events[:, 1] == m.EV_TORQUE][:, 0]
+        assert np.min(np.diff(t)) > 1e-4  # no zero found twice
+        # the averaging window: both zeros of the pair, then the one inside the contact
+        torque.append(t[(t >= r.window_t[0]) & (t < r.window_t[-1])])
+        assert len(torque[-1]) == 4
+    assert len(torque[0]) == len(torque[1])
+    np.testing.assert_allclose(torque[0], torque[1], rtol=0, atol=1e-9)
+    a, b = runs[0].scalars, runs[1].scalars
+    for k in KEYS + ("motor_work_per_revolution_per_flap_J",):
+        assert _rel(a[k], b[k]) < 1e-6, k

@@ -21,11 +21,20 @@ from .status import Status
 _MAX_SEGMENTS = 100000
 
 
-def _event_functions(p, watched):
+def _event_functions(p, watched, t_start, guard_kind):
+    """The watched events for solve_ivp. A segment that starts on the root of the event that
+    ended the previous one (``guard_kind``, the torque sign: the same function, now watched in
+    the other direction) starts where that function is zero to round-off with either sign;
+    solve_ivp could then "find" the same root again in the first step and flip the mode back,
+    missing the next real crossing. So at the segment's first point that function takes the
+    sign it has before its watched crossing."""
     funcs = []
     for kind, direction, terminal in watched:
-        def g(tt, yy, kind=kind):
-            return m.event_value(kind, tt, yy, p)
+        def g(tt, yy, kind=kind, direction=direction):
+            v = m.event_value(kind, tt, yy, p)
+            if kind == guard_kind and tt == t_start and direction != 0:
+                return -direction * max(abs(v), 1e-300)
+            return v
         g.direction = direction
         g.terminal = terminal
         funcs.append(g)
@@ -53,6 +62,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     stopped = False
     status = Status.OK
     first_step = None
+    guard = -1  # the event that ended the previous segment, when its function is watched again
     have_samples = sample_t.shape[0] > 0
 
     def record(ti, kind, zi, zdi):
@@ -65,7 +75,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
         if t >= t1:
             break
         watched = m.active_events(mode[0], mode[1], stop_on_penetration)
-        sol = solve_ivp(f, (t, t1), y, method="RK45", rtol=rtol, atol=atol, events=_event_functions(p, watched),
+        sol = solve_ivp(f, (t, t1), y, method="RK45", rtol=rtol, atol=atol, events=_event_functions(p, watched, t, guard),
                         dense_output=True, first_step=first_step)
         nfev += sol.nfev
         nsteps += len(sol.t) - 1
@@ -102,6 +112,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 status = Status.PENETRATED
                 break
             mode[0], mode[1] = m.next_mode(kind, mode[0], mode[1])
+            guard = kind if kind == m.EV_TORQUE else -1
             # restart with a step of the size the solver was using
             first_step = None
             if len(sol.t) > 2:
