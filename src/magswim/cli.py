@@ -46,39 +46,21 @@ def fail(exc: Exception) -> None:
     raise typer.Exit(code=2)
 
 
-# (label, scalar key, display unit, scale)
-SUMMARY = [
-    ("spindle frequency", "frequency_Hz", "Hz", 1.0),
-    ("mean thrust, one flap", "thrust_per_flap_N", "mN", 1e3),
-    ("mean thrust, all flaps", "thrust_total_N", "mN", 1e3),
-    ("absorbed energy / revolution, one flap", "energy_per_revolution_per_flap_J", "mJ", 1e3),
-    ("absorbed energy / revolution, robot", "energy_per_revolution_robot_J", "mJ", 1e3),
-    ("mean absorbed power, one flap", "mean_absorbed_power_per_flap_W", "mW", 1e3),
-    ("absorbed energy / revolution, flap frozen", "energy_per_revolution_frozen_per_flap_J", "mJ", 1e3),
-    ("absorbed energy / revolution, robot, flaps frozen", "energy_per_revolution_frozen_robot_J", "mJ", 1e3),
-    ("peak MR torque, flap frozen (Fig. 7)", "peak_torque_frozen_Nm", "mN m", 1e3),
-    ("peak MR torque, flap moving (Fig. 8)", "peak_torque_moving_Nm", "mN m", 1e3),
-    ("peak torque with dipole couples", "peak_torque_complete_Nm", "mN m", 1e3),
-    ("net motor work / revolution, one flap", "motor_work_per_revolution_per_flap_J", "mJ", 1e3),
-    ("beats per minute", "beats_per_minute", "1/min", 1.0),
-    ("flap-magnet amplitude (peak-peak)", "amplitude_m", "mm", 1e3),
-    ("tip amplitude (peak-peak)", "tip_amplitude_m", "mm", 1e3),
-    ("max penetration below the wall", "max_penetration_m", "um", 1e6),
-    ("contact damping C_c", "contact_damping_Ns_per_m", "N s/m", 1.0),
-    ("periods to steady state", "periods_to_steady_state", "", 1.0),
-    ("steady cycle (periods)", "cycle_periods", "", 1.0),
-]
-
-
 def result_table(result) -> Table:
     table = Table(title=f"{result.design.name}: {result.message}", title_justify="left")
     table.add_column("output")
     table.add_column("value", justify="right")
     table.add_column("unit")
-    for label, key, unit, scale in SUMMARY:
-        if key in result.scalars:
-            v = result.scalars[key] * scale
-            table.add_row(label, f"{v:.4g}", unit)
+    from .analysis.outputs import OUTPUTS
+    from .units import ureg
+
+    for o in OUTPUTS:  # the one output table: the rows with a label, in its order
+        if o.label is None or o.name not in result.scalars:
+            continue
+        v = result.scalars[o.name]
+        if o.display and o.display != o.unit:
+            v = ureg.Quantity(v, o.unit).to(o.display).magnitude
+        table.add_row(o.label, f"{v:.4g}", (o.display or "").replace("*", " "))
     s = result.solver
     table.caption = (f"engine {s.get('engine')}, rtol {s.get('rtol'):g}, {s.get('nsteps')} steps, "
                      f"{s.get('contact_rule_solves')} C_c-rule solves, {s.get('wall_time_s', 0):.2f} s")

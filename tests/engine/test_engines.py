@@ -313,17 +313,25 @@ def test_radau_is_accurate_where_the_explicit_steps_pile_up(prototype):
         assert _rel(ra.scalars[k], dp.scalars[k]) < 2e-7, k
 
 
-def test_two_torque_zeros_close_together_are_both_found():
-    """A design whose rotor torque changes sign twice within 0.9 ms, right before the wall contact:
-    both engines must find both zeros. (The scipy engine used to re-detect the first zero at the
-    start of the next segment, flip the Heaviside back and miss the second one, which put the
-    absorbed energy 2.5 % off; found by the random-design comparison.)"""
-    d = magswim.Design().with_changes({
-        "flap.length": 0.02787581458458039, "flap.width": 0.0078125, "flap.thickness": 0.002,
-        "flap.youngs_modulus": 1759986.0, "flap.magnet_position": 0.02592268958458039,
-        "magnets.dipole_moment": 0.005, "magnets.length": 0.00390625, "magnets.width": 0.00390625,
-        "magnets.thickness": 0.001953125, "rotor.n_magnets": 3, "rotor.closest_distance": 0.0025,
-        "fluid.drag_coefficient": 0.125, "drive.frequency": 5.625, "contact.damping": 1.0})
+_CLOSE_ZEROS = {"flap.width": 0.0078125, "flap.thickness": 0.002, "magnets.dipole_moment": 0.005,
+                "magnets.length": 0.00390625, "magnets.width": 0.00390625, "rotor.n_magnets": 3,
+                "rotor.closest_distance": 0.0025, "contact.damping": 1.0}
+
+
+@pytest.mark.parametrize("changes", [
+    {"flap.length": 0.02787581458458039, "flap.youngs_modulus": 1759986.0, "flap.magnet_position": 0.02592268958458039,
+     "magnets.thickness": 0.001953125, "fluid.drag_coefficient": 0.125, "drive.frequency": 5.625},
+    {"flap.length": 0.02734375, "flap.youngs_modulus": 1759779.0, "flap.magnet_position": 0.025390625,
+     "magnets.thickness": 0.0018192404963855702, "fluid.drag_coefficient": 0.5, "drive.frequency": 5.5},
+])
+def test_two_torque_zeros_close_together_are_both_found(changes):
+    """Designs whose rotor torque changes sign twice within 0.7-0.9 ms, right before the wall
+    contact: both engines must find both zeros. A segment starts on the zero that ended the last
+    one, where the torque is zero to round-off with either sign; the scipy engine used to find
+    that zero again and flip the Heaviside back, the compiled loop to miss a second zero inside
+    the segment's first step. Either put the absorbed energy 2 % off; found by the random-design
+    comparison. Now both agree to round-off."""
+    d = magswim.Design().with_changes({**_CLOSE_ZEROS, **changes})
     runs = [pl.solve(d, "fast", shoot=False, stepper="dopri5"), pl.solve(d, "reference", shoot=False)]
     torque = []
     for r in runs:
@@ -337,4 +345,4 @@ def test_two_torque_zeros_close_together_are_both_found():
     np.testing.assert_allclose(torque[0], torque[1], rtol=0, atol=1e-9)
     a, b = runs[0].scalars, runs[1].scalars
     for k in KEYS + ("motor_work_per_revolution_per_flap_J",):
-        assert _rel(a[k], b[k]) < 1e-6, k
+        assert _rel(a[k], b[k]) < 1e-9, k

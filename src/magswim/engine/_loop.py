@@ -90,11 +90,15 @@ def _event_at(kind, tt, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
 
 
 @njit(cache=True, nogil=True)
-def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
+def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new, fa_start):
     """The root of event ``kind`` on the step's dense output in [xa, xb]: scipy's brentq
-    (xtol = rtol = 4 eps, as ``solve_ivp``), :func:`._common.brent_start`."""
+    (xtol = rtol = 4 eps, as ``solve_ivp``), :func:`._common.brent_start`. ``fa_start`` (not
+    NaN): the value to take at xa (a guarded segment start, see :func:`advance`)."""
     s = np.empty(N_BRENT)
-    fa = _event_at(kind, xa, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
+    if fa_start == fa_start:
+        fa = fa_start
+    else:
+        fa = _event_at(kind, xa, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
     fb = _event_at(kind, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new)
     done, x = brent_start(s, xa, xb, fa, fb, 4 * EPS, 4 * EPS)
     while not done:
@@ -138,6 +142,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     g_new = np.empty(8)
     roots = np.empty(8)
     act = np.zeros(8, np.int64)
+    guarded = np.zeros(8, np.bool_)  # g[k] at the segment start is the guarded value
     n_ev = 0
     ns = sample_t.shape[0]
     isamp = 0
@@ -172,6 +177,14 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             cnt[Count.NFEV] += 1
         for k in range(nw):
             g[k] = m.event_value(kinds[k], t, y, p)
+            if kinds[k] == m.EV_TORQUE and term_kind == m.EV_TORQUE and dirs[k] != 0:
+                # the segment starts on the torque zero that ended the last one, where T is zero to
+                # round-off with either sign: take the sign before the crossing now watched, or a
+                # second zero inside the first step would be missed (and the Heaviside left wrong)
+                g[k] = -dirs[k] * max(abs(g[k]), 1e-300)
+                guarded[k] = True
+            else:
+                guarded[k] = False
         may_radau = stepper == RADAU and contact != 0 and cdamp > 0.0
         radau = False
         _radau.start_segment(rs)
@@ -179,7 +192,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
         h_prev = 0.0  # size of the step before the current one
         h_last = 0.0
         terminated = False
-        term_kind = -1
+        term_kind = -1  # (read above: the event that ended the previous segment)
         while True:
             min_step = 10 * abs(np.nextafter(t, np.inf) - t)
             if h_abs < min_step:
@@ -226,7 +239,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 if all_term:
                     t_e = t_new
                     for a in range(na):
-                        r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, True, f, y_new, f_new)
+                        fa = g[act[a]] if guarded[act[a]] else np.nan
+                        r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, True, f, y_new, f_new, fa)
                         if a == 0 or r < t_e:
                             t_e = r
                             r_event = kinds[act[a]]
@@ -274,7 +288,9 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 _dopri5.make_q(K, Q, n)
                 have_q = True
                 for a in range(na):
-                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, False, f_old, y, f)
+                    fa = g[act[a]] if guarded[act[a]] else np.nan
+                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, False, f_old, y, f,
+                                             fa)
                 # sort the active events by root (insertion sort, few entries)
                 for a in range(1, na):
                     r = roots[a]
@@ -323,6 +339,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 break
             for k in range(nw):
                 g[k] = g_new[k]
+                guarded[k] = False
             if t - t1 >= 0:
                 break
             if may_radau and not radau and hh * cdamp > SWITCH_HC:
