@@ -7,6 +7,7 @@ on 200 designs.
 """
 
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -25,6 +26,7 @@ def _rel(a, b):
     return abs(a - b) / max(abs(b), 1e-30)
 
 
+@pytest.mark.slow  # about 60 s: 240 reference solves
 @settings(max_examples=240, deadline=None, suppress_health_check=SLOW, derandomize=True)
 @given(valid_designs(), st.floats(min_value=0.5, max_value=30.0))
 def test_fast_agrees_with_reference_fixed_cc(design, cc):

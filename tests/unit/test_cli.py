@@ -110,8 +110,6 @@ def test_info_imports_no_xarray_matplotlib_or_engine(example_path):
                           "magswim.result", "magswim.studies", "magswim.viz", *SCIPY_ENGINE)) == []
 
 
-@pytest.mark.xfail(strict=False, reason="Design.derived imports magswim.physics.beam/fluid/thrust for plain-Python "
-                   "formulas, and physics/_jit.py imports numba at module level (outside the CLI)")
 def test_info_does_not_import_numba(example_path):
     assert "numba" not in _modules_after(["info", str(example_path)])
 

@@ -12,17 +12,15 @@ import numpy as np
 
 from ..engine._common import N_BRENT, brent_next, brent_start
 from ..physics._jit import kernel
-from ..physics.magnets import rotor_sum
-from ..physics.model import N_SCALAR, P_MFLAP, P_MROT, P_NM, P_OMEGA, P_RM, P_S0, P_Z0
+from ..physics.model import N_SCALAR, P_NM, P_OMEGA, P_Z0, magnetic_at
 
 @kernel
 def frozen_torque_series(phi, p):
     """(F_m, T_paper, T_complete) with the flap frozen at z0, for rotor angles phi [rad]."""
     n = phi.shape[0]
     res = np.empty((n, 3))
-    nm = int(p[P_NM])
     for i in range(n):
-        fm, tp, tc, u = rotor_sum(p[P_Z0], phi[i], nm, p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p, N_SCALAR)
+        fm, tp, tc, u = magnetic_at(p[P_Z0], phi[i], p)
         res[i, 0] = fm
         res[i, 1] = tp
         res[i, 2] = tc
@@ -36,7 +34,7 @@ _FROZEN_PANELS = 4  # Gauss-Legendre panels per interval of one sign
 
 @kernel
 def _frozen_tp(phi, p):
-    return rotor_sum(p[P_Z0], phi, int(p[P_NM]), p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p, N_SCALAR)[1]
+    return magnetic_at(p[P_Z0], phi, p)[1]
 
 
 @kernel
@@ -165,7 +163,7 @@ def frozen_robot_energy(p, n_flaps, e_flap):
 @kernel
 def _force_at_rest(alpha, p):
     """F_m(z0) with rotor magnet 0 an angle alpha before facing the flap."""
-    return rotor_sum(p[P_Z0], -alpha, int(p[P_NM]), p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p, N_SCALAR)[0]
+    return magnetic_at(p[P_Z0], -alpha, p)[0]
 
 
 @kernel

@@ -50,6 +50,8 @@ from ..engine._loop import N_REC, STEPPERS, Rec, advance
 from ..engine.status import Status, describe
 from ..physics import model as m
 from ..physics._jit import kernel, parallel_kernel
+from ..physics.beam import tip_displacement
+from ..physics.power import absorbed_power
 from .frozen import frozen_robot_energy, frozen_summary, initial_phase
 from .outputs import N_SC, SC, scalars_from_row
 
@@ -168,6 +170,14 @@ def parameters(design) -> np.ndarray:
     cc = 0.0 if design.contact.damping == "auto" else float(design.contact.damping)
     phase = 0.0 if design.drive.initial_phase == "auto" else float(design.drive.initial_phase)
     return m.pack_parameters(design, cc, phase)
+
+
+@kernel
+def _off(q):
+    """False, typed as a plain bool (q is a settings row, never NaN). A constant passed to a
+    compiled function makes numba compile a specialisation for that literal value; the
+    integrator is large (about 15 s to compile), so its flags are passed through this instead."""
+    return q[0] != q[0]
 
 
 @kernel
@@ -468,7 +478,7 @@ def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_t
                 win_t[m0 + idx * spp + i] = (j - 1) * tau + i * (tau / spp)
         y_end = np.empty(m.N_STATE)
         st = advance(p, y_march, contact, h, n * tau, (n + extra) * tau, rtol, rtol * state_scales(p),
-                     win_t[m0:ns], False, ev_tail, win_s[m0:ns], y_end, rec, int(q[Q.STEPPER]))
+                     win_t[m0:ns], _off(q), ev_tail, win_s[m0:ns], y_end, rec, int(q[Q.STEPPER]))
         for i in range(m.N_STATE):
             y_ends[1, i] = y_end[i]
         zmin = min(zmin, rec[Rec.ZMIN])
@@ -486,7 +496,8 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng):
     the run's minima of z (the events where z' turns positive); inf when the flap went through
     the band, -inf when it never came down to a minimum."""
     p[m.P_CC] = c
-    st = steady(p, q, False, False, int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
+    off = _off(q)
+    st = steady(p, q, off, off, int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
     if st == _PENETRATED:
         return st, np.inf
     n_ev = int(info[Info.N_EVENTS])
@@ -665,21 +676,21 @@ def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, 
         d[i] = y_ends[1, i] - y_ends[0, i]
     omega = p[m.P_OMEGA]
     ns = win_t.shape[0]
-    o = np.empty(m.N_OUT)
     pabs_max = -np.inf
     tp_min = np.inf
     tc_min = np.inf
     tip_max = -np.inf
     tip_min = np.inf
     tps = np.empty(ns)
-    for i in range(ns):
-        m.outputs(win_t[i], win_s[i, 0], win_s[i, 1], p, o)
-        pabs_max = max(pabs_max, o[12])
-        tp_min = min(tp_min, o[4])
-        tc_min = min(tc_min, o[5])
-        tip_max = max(tip_max, o[8])
-        tip_min = min(tip_min, o[8])
-        tps[i] = o[4]
+    for i in range(ns):  # the outputs of model.outputs that the scalars need
+        _fm, tp, tc, _u = m.magnetic(win_s[i, 0], win_t[i], p)
+        tip = tip_displacement(win_s[i, 0] - z0, p[m.P_LAM], p[m.P_LEN])
+        pabs_max = max(pabs_max, absorbed_power(tp, omega))
+        tp_min = min(tp_min, tp)
+        tc_min = min(tc_min, tc)
+        tip_max = max(tip_max, tip)
+        tip_min = min(tip_min, tip)
+        tps[i] = tp
     e_flap = d[6] * per_rev
     nfl = int(q[Q.N_FLAPS])
     e_robot = _robot_energy(win_t, tps, t0, T, cycle * q[Q.TAU_M], f, omega, nfl)
@@ -765,7 +776,8 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     sc[SC.contact_damping_Ns_per_m] = p[m.P_CC]
     if not have_run:
         # fixed C_c: march with shooting; the rule's choice: its march, run again
-        st_run = steady(p, q, False, q[Q.SHOOT] != 0.0 and q[Q.AUTO] == 0.0, spp, ev, y, info, ring_s, ring_y, rng)
+        st_run = steady(p, q, _off(q), q[Q.SHOOT] != 0.0 and q[Q.AUTO] == 0.0, spp, ev, y, info, ring_s, ring_y,
+                        rng)
     n = int(info[Info.PERIODS])
     cycle = int(info[Info.CYCLE])
     n_ev = int(info[Info.N_EVENTS])

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
 
+from ..physics import effects as _effects
 from ..errors import DesignError
 from .fields import Section, Spec, parse_value, spec_field, unknown_key_error
 
@@ -46,6 +47,7 @@ class Magnets(Section):
     width: float = spec_field(3.18e-3, unit="m", display="mm", lo=0.0, doc="side across the flap (y)", source="paper Sec. IV: 3.18 mm")
     thickness: float = spec_field(1.59e-3, unit="m", display="mm", lo=0.0, doc="side along the magnetisation", source="paper Sec. IV: 1.59 mm (axis: assumption, through the thickness)")
     remanence: float = spec_field(1.32, unit="T", display="T", lo=0.0, doc="remanence B_r (for finite-size magnet models)", source="paper Sec. IV: N42, 1.32 T")
+    model: str = spec_field("dipole", kind="choice", choices=_effects.options("magnets.model"), doc="magnet interaction law (physics/effects.py): 'dipole' = point dipoles with the fitted moment, eqs. (3), (4), (10)", source="paper Sec. III-A2: point dipoles")
     orientation: Any = spec_field("repulsive", kind="orientation", doc="'repulsive' (rotor dipoles radially outward, flap dipole -e_z), 'attractive' (rotor dipoles inward), or one sign per rotor magnet", source="paper Sec. III-A2: repulsive")
 
 
@@ -70,6 +72,7 @@ class Fluid(Section):
     kinematic_viscosity: float = spec_field(1e-6, unit="m^2/s", display="m^2/s", lo=0.0, doc="kinematic viscosity nu", source="paper Sec. III-A4: water")
     drag_coefficient: float = spec_field(0.3, unit="", lo=0.0, lo_open=False, doc="flap drag coefficient C_d of eq. (7)", source="paper Sec. III-B3: calibrated, 0.3")
     reference_stroke: float = spec_field(5e-3, unit="m", display="mm", lo=0.0, doc="stroke s_ref of the Reynolds estimate", source="paper Sec. III-A4: 5e-3 m")
+    model: str = spec_field("quadratic", kind="choice", choices=_effects.options("fluid.model"), doc="fluid force law (physics/effects.py): 'quadratic' = eq. (7)", source="paper eq. (7)")
     added_mass_coefficient: float = spec_field(0.0, unit="", lo=0.0, lo_open=False, doc="added mass of water, as a multiple of rho_f pi w^2/4 per unit length (beyond the paper; 0 = off)", source="assumption: off, as in the paper")
 
 
@@ -104,6 +107,7 @@ class Contact(Section):
     """Wall contact, eq. (8), and the paper's rule for C_c."""
 
     _name = "contact"
+    law: str = spec_field("damper", kind="choice", choices=_effects.options("contact.law"), doc="wall contact law (physics/effects.py): 'damper' = the one-sided damper of eq. (8)", source="paper eq. (8)")
     band: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="contact band delta_c; default t_h/10", source="assumption: 'small with respect to t_h'")
     damping: Any = spec_field("auto", kind="quantity_or_auto", unit="N*s/m", display="N*s/m", lo=0.0, doc="contact damping C_c; 'auto' = the paper's rule (smallest C_c leaving no penetration beyond the tolerance)", source="paper Sec. III-A6 rule")
     penetration_tolerance: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="penetration below z0 the rule accepts; default delta_c/10", source="assumption")
@@ -257,21 +261,21 @@ class Design:
     @cached_property
     def derived(self) -> Derived:
         f, m, r, fl, b, d, c, t = (self.flap, self.magnets, self.rotor, self.fluid, self.body, self.drive, self.contact, self.thrust)
-        from ..physics import beam, fluid, thrust
+        from ..physics import parameters as lp
 
         lam = f.magnet_position if f.magnet_position is not None else f.length - m.length / 2
         mb = f.beam_mass if f.beam_mass is not None else f.density * f.width * f.thickness * f.length
-        I = beam.second_moment(f.width, f.thickness)
-        kb = beam.stiffness(f.youngs_modulus, I, lam)
+        I = lp.second_moment(f.width, f.thickness)
+        kb = lp.stiffness(f.youngs_modulus, I, lam)
         added = fl.added_mass_coefficient * fl.density * math.pi * f.width**2 / 4 * f.length * 33 / 140
-        mbar = beam.equivalent_mass(m.mass, mb) + added
+        mbar = lp.equivalent_mass(m.mass, mb) + added
         c_sound = math.sqrt(f.youngs_modulus / f.density)
         tau_m = 1 / (r.n_magnets * d.frequency)
         rm = r.magnet_radius if r.magnet_radius is not None else r.diameter / 2 + m.thickness / 2
         band = c.band if c.band is not None else f.thickness / 10
         tv = t.virtual_thickness if t.virtual_thickness is not None else (f.thickness + b.cross_section_diameter) / 2
         area = f.width * f.thickness
-        f1 = beam.BETA1**2 / (2 * math.pi) * math.sqrt(f.youngs_modulus * I / (f.density * area * f.length**4))
+        f1 = lp.BETA1**2 / (2 * math.pi) * math.sqrt(f.youngs_modulus * I / (f.density * area * f.length**4))
         if m.orientation == "repulsive":
             signs, s0 = (1,) * r.n_magnets, 1
         elif m.orientation == "attractive":
@@ -280,13 +284,13 @@ class Design:
             signs, s0 = tuple(m.orientation), 1
         return Derived(
             magnet_position=lam, beam_mass=mb, equivalent_mass=mbar, added_mass=added, second_moment=I,
-            stiffness=kb, sound_speed=c_sound, tau_p=beam.beam_time(f.length, f.youngs_modulus, f.density), tau_m=tau_m, omega=2 * math.pi * d.frequency,
+            stiffness=kb, sound_speed=c_sound, tau_p=lp.beam_time(f.length, f.youngs_modulus, f.density), tau_m=tau_m, omega=2 * math.pi * d.frequency,
             magnet_radius=rm, rest_position=rm + r.closest_distance, contact_band=band,
             penetration_tolerance=c.penetration_tolerance if c.penetration_tolerance is not None else band / 10,
             beat_threshold=c.beat_threshold if c.beat_threshold is not None else 2 * band,
-            virtual_thickness=tv, virtual_mass=thrust.virtual_mass(fl.density, f.width, tv),
-            fluid_coefficient=fluid.fluid_coefficient(fl.drag_coefficient, fl.density, f.length, f.width),
-            reynolds=fluid.reynolds_estimate(f.width, fl.reference_stroke, tau_m / 2, fl.kinematic_viscosity),
+            virtual_thickness=tv, virtual_mass=lp.virtual_mass(fl.density, f.width, tv),
+            fluid_coefficient=lp.fluid_coefficient(fl.drag_coefficient, fl.density, f.length, f.width),
+            reynolds=lp.reynolds_estimate(f.width, fl.reference_stroke, tau_m / 2, fl.kinematic_viscosity),
             natural_frequency=math.sqrt(kb / mbar) / (2 * math.pi), first_mode_frequency=f1,
             flap_dipole_moment=m.flap_dipole_moment if m.flap_dipole_moment is not None else m.dipole_moment,
             rotor_signs=signs, flap_sign=s0,

@@ -240,7 +240,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     t_e = t_new
                     for a in range(na):
                         fa = g[act[a]] if guarded[act[a]] else np.nan
-                        r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, True, f, y_new, f_new, fa)
+                        r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, step_radau, f, y_new, f_new, fa)
                         if a == 0 or r < t_e:
                             t_e = r
                             r_event = kinds[act[a]]
@@ -289,7 +289,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 have_q = True
                 for a in range(na):
                     fa = g[act[a]] if guarded[act[a]] else np.nan
-                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, False, f_old, y, f,
+                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, step_radau, f_old, y, f,
                                              fa)
                 # sort the active events by root (insertion sort, few entries)
                 for a in range(1, na):

@@ -8,9 +8,8 @@ deflection at the magnet abscissa is ``d = z - z0``. All SI.
 from __future__ import annotations
 
 from ._jit import kernel
+from .parameters import BETA1, beam_time, equivalent_mass, second_moment, stiffness  # noqa: F401 (the design-time formulas)
 
-#: clamped-free beam, first root of 1 + cos(b) cosh(b) = 0
-BETA1 = 1.8751040687119611
 
 
 @kernel
@@ -43,27 +42,7 @@ def tip_slope(d, lam):
     return 1.5 * d / lam
 
 
-def second_moment(width, thickness):
-    """I = w t_h^3 / 12 [m^4]."""
-    return width * thickness**3 / 12.0
-
-
-def stiffness(youngs_modulus, second_moment_, lam):
-    """Eq. (6): k_b = 3 E I / lambda^3 [N/m]."""
-    return 3.0 * youngs_modulus * second_moment_ / lam**3
-
-
-def equivalent_mass(magnet_mass, beam_mass):
-    """m-bar = m_m + 33/140 m_b [kg] (Rayleigh's energy argument for the cubic shape)."""
-    return magnet_mass + 33.0 / 140.0 * beam_mass
-
-
 @kernel
 def elastic_force(z, z0, kb):
     """Eq. (5): F_e = k_b (z - z0) [N]; it enters m z'' with a minus sign."""
     return kb * (z - z0)
-
-
-def beam_time(length, youngs_modulus, density):
-    """tau_p = l / sqrt(E/rho) [s]."""
-    return length / (youngs_modulus / density) ** 0.5

@@ -24,9 +24,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from . import effects
 from ._jit import kernel
 from .beam import elastic_force, tip_displacement, tip_slope
-from .contact import contact_force, contact_indicator
+from .contact import contact_indicator
 from .fluid import fluid_force
 from .magnets import rotor_sum
 from .power import absorbed_power
@@ -34,8 +35,14 @@ from .thrust import LIGHTHILL, PRINTED, thrust_integrand
 
 N_STATE = 9
 # parameter indices
-P_Z0, P_KB, P_MBAR, P_CF, P_CC, P_BAND, P_OMEGA, P_PHI0, P_NM, P_RM, P_MROT, P_MFLAP, P_S0, P_LAM, P_LEN, P_MV, P_TSIGN, P_PENTOL = range(18)
-N_SCALAR = 18  # rotor-magnet signs follow
+(P_Z0, P_KB, P_MBAR, P_CF, P_CC, P_BAND, P_OMEGA, P_PHI0, P_NM, P_RM, P_MROT, P_MFLAP, P_S0, P_LAM, P_LEN, P_MV,
+ P_TSIGN, P_PENTOL, P_MAGNETS, P_FLUID, P_CONTACT) = range(21)
+N_SCALAR = 21  # rotor-magnet signs follow
+
+# the codes of the plug-in effects (physics/effects.py: the position in each registry)
+MAGNETS_DIPOLE = effects.code("magnets.model", "dipole")
+FLUID_QUADRATIC = effects.code("fluid.model", "quadratic")
+CONTACT_DAMPER = effects.code("contact.law", "damper")
 
 # event kinds (the same codes in every engine)
 EV_ENTER_TOP = 0  # z crosses z0 + band downward: contact on
@@ -70,14 +77,41 @@ def pack_parameters(design, contact_damping: float, phase0: float) -> np.ndarray
     p[P_MV] = d.virtual_mass
     p[P_TSIGN] = PRINTED if design.thrust.sign == "printed" else LIGHTHILL
     p[P_PENTOL] = d.penetration_tolerance
+    p[P_MAGNETS] = effects.code("magnets.model", design.magnets.model)
+    p[P_FLUID] = effects.code("fluid.model", design.fluid.model)
+    p[P_CONTACT] = effects.code("contact.law", design.contact.law)
     p[N_SCALAR:] = d.rotor_signs
     return p
+
+
+# ---------------------------------------------------------------- the plug-in effects' dispatch
+@kernel
+def magnetic_at(z, phi, p):
+    """(F_m, T_paper, T_complete, U) at flap-magnet position z [m] and rotor angle phi [rad], by
+    the law ``magnets.model`` (physics/effects.py)."""
+    # one branch per registered magnet model; the dipole model is the paper's (and the fallback)
+    return rotor_sum(z, phi, int(p[P_NM]), p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p, N_SCALAR)
 
 
 @kernel
 def magnetic(z, t, p):
     """(F_m, T_paper, T_complete, U) at position z [m] and time t [s]."""
-    return rotor_sum(z, p[P_PHI0] + p[P_OMEGA] * t, int(p[P_NM]), p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p, N_SCALAR)
+    return magnetic_at(z, p[P_PHI0] + p[P_OMEGA] * t, p)
+
+
+@kernel
+def fluid(zd, p):
+    """F_f [N] at velocity z' [m/s], by the law ``fluid.model``."""
+    # one branch per registered fluid model; 'quadratic' is eq. (7)
+    return fluid_force(zd, p[P_CF])
+
+
+@kernel
+def contact_force_in_mode(z, zd, contact_mode, p):
+    """F_c [N] in contact mode ``contact_mode`` (chi of eq. 8, held in a segment), by the law
+    ``contact.law``."""
+    # one branch per registered contact law; 'damper' is eq. (8)
+    return -contact_mode * p[P_CC] * zd
 
 
 @kernel
@@ -87,8 +121,8 @@ def rhs(t, y, p, contact, h, out):
     zd = y[1]
     fm, tp, tc, _u = magnetic(z, t, p)
     fe = elastic_force(z, p[P_Z0], p[P_KB])
-    ff = fluid_force(zd, p[P_CF])
-    fc = -contact * p[P_CC] * zd
+    ff = fluid(zd, p)
+    fc = contact_force_in_mode(z, zd, contact, p)
     omega = p[P_OMEGA]
     lam = p[P_LAM]
     d = z - p[P_Z0]
@@ -207,8 +241,8 @@ def outputs(t, z, zd, p, out):
     slope = tip_slope(d, lam)
     out[0] = fm
     out[1] = elastic_force(z, z0, p[P_KB])
-    out[2] = fluid_force(zd, p[P_CF])
-    out[3] = contact_force(z, zd, z0, p[P_BAND], p[P_CC])
+    out[2] = fluid(zd, p)
+    out[3] = contact_force_in_mode(z, zd, chi, p)
     out[4] = tp
     out[5] = tc
     out[6] = u

@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 
 from ._jit import kernel
+from .parameters import virtual_mass  # noqa: F401 (the design-time formula)
 
 PRINTED = 1.0
 LIGHTHILL = -1.0
@@ -26,8 +27,3 @@ def thrust_integrand(tip_velocity, tip_slope, sign):
     cos_t = 1.0 / math.sqrt(1.0 + tip_slope * tip_slope)
     vn = tip_velocity * cos_t
     return vn * tip_velocity + sign * 0.5 * vn * vn * cos_t
-
-
-def virtual_mass(fluid_density, width, virtual_thickness):
-    """m_v = rho_f w t_v [kg/m]."""
-    return fluid_density * width * virtual_thickness
