@@ -177,3 +177,21 @@ def test_brent_port_is_scipys(prototype):
             n += 1
         assert x == brentq(fn, a, b, xtol=1e-15, rtol=1e-14)
         assert n < 100
+
+
+def test_effects_are_chosen_in_the_design_file(prototype):
+    """Each plug-in effect: its options come from the one registry, the design validates them with
+    the registry's list, and the packed parameters carry the chosen option's code."""
+    from magswim.physics import effects
+
+    for field, slot in (("magnets.model", m.P_MAGNETS), ("fluid.model", m.P_FLUID), ("contact.law", m.P_CONTACT)):
+        opts = effects.options(field)
+        assert opts and prototype.get(field) == opts[0]  # the paper's law is the default
+        assert m.pack_parameters(prototype, 1.0, 0.0)[slot] == effects.code(field, opts[0]) == 0
+        with pytest.raises(magswim.DesignError, match=field.replace(".", r"\.") + ".*" + opts[0]):
+            prototype.with_changes({field: "no-such-law"})
+    # the frozen-flap torque goes through the same dispatch as the dynamics
+    p = m.pack_parameters(prototype, 1.0, 0.0)
+    phi = np.linspace(0.0, 1.0, 7)
+    direct = np.array([m.magnetic_at(p[m.P_Z0], x, p)[:3] for x in phi])
+    np.testing.assert_array_equal(frozen.frozen_torque_series(phi, p), direct)

@@ -57,7 +57,9 @@ def plot_fig07(fd, path=None):
     ax.set_xlabel("time in the flapping period [ms]")
     ax.set_ylabel("MR torque [mN m]")
     ax.set_title(f"Fig. 7: {fd.title}, f = {fd.data.attrs['frequency_Hz']:g} Hz")
-    ax.legend(loc="lower right")
+    lo = min(float(ds["torque_frozen"].min()) * MNM, *(r.y * MNM for r in fd.references if r.y is not None))
+    ax.set_ylim(lo - 0.9 * abs(lo), None)  # room below the curve and the stall line for the legend
+    ax.legend(loc="lower right", fontsize=7.5)
     _footnote(fig, fd, skip=[r.label for r in fd.references if r.y is not None])
     return _out(fig, path)
 
