@@ -269,7 +269,7 @@ def main(argv=None):
     old_threads = numba.get_num_threads()
     pl.solve_batch_serial(PB[:2], QB[:2], pl.EVENT_ROWS, SC[:2], ST[:2], True)
     numba.set_num_threads(threads)
-    pl.solve_batch(PB[:4], QB[:4], pl.EVENT_ROWS, SC[:4], ST[:4], True)
+    pl.solve_batch(PB[:4], QB[:4], pl.EVENT_ROWS, SC[:4], ST[:4], True, 4 * threads)
     numba.set_num_threads(old_threads)
 
     def serial():
@@ -282,7 +282,7 @@ def main(argv=None):
         ST[:] = 0.0
         numba.set_num_threads(threads)
         try:
-            pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True)
+            pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, 4 * threads)
         finally:
             numba.set_num_threads(old_threads)
 

@@ -71,8 +71,10 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
         numba.set_num_threads(threads)
         for a in range(0, len(good), chunk):
             b = min(len(good), a + chunk)
-            solve = pl.solve_batch_serial if threads == 1 else pl.solve_batch
-            solve(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True)
+            if threads == 1:
+                pl.solve_batch_serial(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True)
+            else:
+                pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, 4 * threads)
             for k in range(a, b):
                 i = good[k]
                 st = ST[k]

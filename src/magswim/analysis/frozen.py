@@ -195,3 +195,15 @@ def initial_phase(p):
     while not done:
         done, x = brent_next(s, _force_at_rest(x, p))
     return -x
+
+
+@kernel
+def mean_attraction(p):
+    """Mean attraction max(-F_m, 0) [N] on the flap held at z0, over one revolution (128 points a
+    sector): what pushes a resting flap into the wall, so what the contact damper must resist."""
+    nm = int(p[P_NM])
+    n = 128 * nm
+    s = 0.0
+    for i in range(n):
+        s += max(-magnetic_at(p[P_Z0], (i + 0.5) * (2.0 * math.pi / n), p)[0], 0.0)
+    return s / n

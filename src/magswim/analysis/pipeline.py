@@ -52,7 +52,7 @@ from ..physics import model as m
 from ..physics._jit import kernel, parallel_kernel
 from ..physics.beam import tip_displacement
 from ..physics.power import absorbed_power
-from .frozen import frozen_robot_energy, frozen_summary, initial_phase
+from .frozen import frozen_robot_energy, frozen_summary, initial_phase, mean_attraction
 from .outputs import N_SC, SC, scalars_from_row
 
 PATH_MARCH = 0
@@ -490,16 +490,18 @@ def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_t
 
 
 @kernel
-def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng):
+def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop):
     """One run of the rule at C_c = c: a sampled march from rest. Returns (status, depth): the
     deepest excursion into the contact band after the start, (z0 + delta_c) - min z [m], from
     the run's minima of z (the events where z' turns positive); inf when the flap went through
-    the band, -inf when it never came down to a minimum."""
+    the band, -inf when it never came down to a minimum. ``stop``: end the run at the first
+    penetration beyond the tolerance (a run expected to fail; its depth is then NaN)."""
     p[m.P_CC] = c
-    off = _off(q)
-    st = steady(p, q, off, off, int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
+    st = steady(p, q, stop, _off(q), int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
     if st == _PENETRATED:
         return st, np.inf
+    if st == _STOPPED:
+        return _PENETRATED, np.nan
     n_ev = int(info[Info.N_EVENTS])
     if n_ev > ev.shape[0]:
         return st, p[m.P_Z0] + p[m.P_BAND] - info[Info.ZMIN_RUN]
@@ -509,6 +511,12 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng):
         if (kind == m.EV_EXIT_ZD or kind == m.EV_ZMIN) and ev[i, 0] > 0.0:  # not the start at rest
             zmin = min(zmin, ev[i, 2])
     return st, p[m.P_Z0] + p[m.P_BAND] - zmin
+
+
+#: b of D ~ C_c^-b before two runs measure it: 1 for a pure damper; the spring and the rotor's
+#: pull make it steeper (1.10 at 2-4 Hz for the prototype, 0.7 at 7 Hz). Only the number of runs
+#: depends on it.
+DEFAULT_SLOPE = 1.1
 
 
 @kernel
@@ -526,11 +534,15 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     D ~ m-bar v / C_c, so D ~ C_c^-b, b near 1, is smooth and monotone, and the secant in
     (log C_c, log D) lands within a grid step or two. Runs through the band give no depth: the
     next C_c is 4x larger, or the damper estimate m-bar |v| / D* from the fastest approach.
-    ``guess`` > 0: start one grid step below it (a neighbouring design's threshold), else at
-    c0; ``slope`` > 0: the b to use before two runs measure it (else 1).
+    ``guess`` > 0: start one grid step below it (a neighbouring design's threshold), else below
+    the creep estimate F_a tau_m / D* (F_a the mean attraction on the resting flap: the damping
+    that lets it creep in by D* in one flapping period), or at c0 when nothing attracts it;
+    ``slope`` > 0: the b to use before two runs measure it (else DEFAULT_SLOPE). The start changes the
+    number of runs, never the answer.
 
     res (6,): [C_c, its penetration below z0, solves, inactive (1: the floor c0 / 4^7 already
-    passes: no damping is needed), 1 when the buffers hold the run at the chosen C_c, b].
+    passes: no damping is needed), 1 (the buffers hold the run at the chosen C_c: it is kept
+    when a failing run comes after it), b].
     Returns the status of the chosen run, or NO_DAMPING."""
     tol = p[m.P_PENTOL]
     band = p[m.P_BAND]
@@ -539,7 +551,7 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     lr = math.log1p(q[Q.PRECISION])
     k_floor = -int(math.ceil(math.log(16384.0) / lr))  # g at or below c0 / 4^7: no damping needed
     k_ceiling = int(math.ceil(30.0 * math.log(4.0) / lr))
-    b = slope if slope > 0.0 else 1.0
+    b = slope if slope > 0.0 else DEFAULT_SLOPE
     big = 1 << 40
     kl = -big  # the largest grid index known to fail
     kh = big  # the smallest grid index known to pass
@@ -550,24 +562,46 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     prev_d = 0.0
     have_prev = False
     last_k = big + 1  # grid index of the last run (big + 1: not a grid point)
+    sv_ev = ev[:0].copy()
+    sv_rng = rng[:0].copy()
+    sv_ring_s = ring_s[:0].copy()
+    sv_ring_y = ring_y[:0].copy()
+    sv_y = y.copy()
+    sv_info = info.copy()
+    if guess <= 0.0:
+        # cold: the damping that lets a resting flap creep in by the allowed depth during one
+        # flapping period under the mean rotor attraction (a physical scale, often within 2x)
+        guess = mean_attraction(p) * q[Q.TAU_M] / target_depth
     x = math.log(guess / c0) / lr - 1.0 if guess > 0.0 else 0.0
     k_next = int(math.ceil(x))
+    expect_fail = False
     for _ in range(200):
         k = max(k_next, k_floor)
         c = c0 * math.exp(k * lr)
-        st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng)
+        # a run aimed just below the predicted threshold stops at its first penetration: if it
+        # fails, only that is needed; if it passes, it runs to the end like any other
+        st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, expect_fail and q[0] == q[0])
         solves += 1
         if st != _OK and st != _NOT_PERIODIC and st != _PENETRATED:
             res[2] = solves
             return st  # the integration itself failed
         last_k = k
-        if depth > target_depth:
+        if depth != depth or depth > target_depth:  # NaN: stopped at its first penetration
             kl = max(kl, k)
         else:
             if k < kh:
                 kh = k
                 d_hi = depth
                 st_hi = st
+                # keep this run (the candidate answer) in case a failing run comes after it
+                n_ev = min(int(info[Info.N_EVENTS]), ev.shape[0])
+                n_per = int(info[Info.PERIODS])
+                sv_ev = ev[:n_ev].copy()
+                sv_rng = rng[:n_per].copy()
+                sv_ring_s = ring_s.copy()
+                sv_ring_y = ring_y.copy()
+                sv_y = y.copy()
+                sv_info = info.copy()
             if k <= k_floor:
                 break  # passes at the floor: no damping is needed
         if kh == kl + 1:
@@ -587,13 +621,18 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         # the next grid point: the first at or above the threshold the power law predicts, taken
         # from the fail side when the run just made passed (so the answer's run comes last)
         step4 = int(math.ceil(math.log(4.0) / lr))
-        if 0.0 < depth < np.inf and not flat:
+        expect_fail = False
+        if depth != depth:
+            k_next = k + 1  # a stopped fail: the next grid point up
+        elif 0.0 < depth < np.inf and not flat:
             x_est = k + math.log(depth / target_depth) / (b * lr)
             k_next = int(math.ceil(x_est))
             if k_next - 1 > kl and k_next - 1 != k:
                 k_next -= 1  # the expected fail first, so that the answer's run comes last
+                expect_fail = True
             elif k_next == k and depth <= target_depth:
                 k_next = k - 1  # this run is the candidate: check the point below it
+                expect_fail = True
             k_next = min(max(k_next, k - 4 * step4), k + 4 * step4)
         elif depth > target_depth:
             k_next = k + step4
@@ -623,12 +662,19 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         res[0] = c0 * math.exp(last_k * lr)
         res[2] = solves
         return _NO_DAMPING
+    if last_k != kh:  # a failing run came last: put the chosen run back into the buffers
+        ev[:sv_ev.shape[0]] = sv_ev
+        rng[:sv_rng.shape[0]] = sv_rng
+        ring_s[:] = sv_ring_s
+        ring_y[:] = sv_ring_y
+        y[:] = sv_y
+        info[:] = sv_info
     c_hi = c0 * math.exp(max(kh, k_floor) * lr)
     res[0] = c_hi
     res[1] = max(0.0, d_hi - band)
     res[2] = solves
     res[3] = 1.0 if kh <= k_floor else 0.0
-    res[4] = 1.0 if last_k == kh else 0.0
+    res[4] = 1.0
     res[5] = b
     p[m.P_CC] = c_hi
     return st_hi
@@ -824,16 +870,17 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
 
 
 @parallel_kernel
-def solve_batch(P, Q_, ev_cap, SC_, STATS, warm):
+def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, nblock):
     """solve_design for every row of P (parameters, padded) and Q_ (settings), in parallel
     blocks; with ``warm``, each auto-C_c design of a block starts the rule from its neighbours'
     thresholds (the previous one's, extrapolated from the one before) and slope. The rule's
     answer is a point of each design's own grid, so the warm start changes the number of runs,
     not the answer."""
     nd = P.shape[0]
-    # one event buffer per block of designs, not per design: a large allocation per design
-    # (mmap/munmap and page faults) serialises the threads
-    nblock = min(nd, max(64, nd // 16)) if nd > 0 else 0
+    # ``nblock`` blocks (a few per thread): each block starts the C_c rule of its first design
+    # cold and warm-starts the rest from their neighbours; one event buffer per block, not per
+    # design (a large allocation per design serialises the threads)
+    nblock = max(1, min(nd, nblock))
     for b in prange(nblock):
         _solve_block(P, Q_, ev_cap, SC_, STATS, warm, b * nd // nblock, (b + 1) * nd // nblock)
 

@@ -324,7 +324,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     _radau.hermite(sample_t[isamp], t_old, hh, y_old, f_old, y, f, buf)
                 else:
                     if not have_q:
-                        _dopri5.make_q(K, Q, n)
+                        _dopri5.make_q(K, Q, 2)  # the samples need (z, z') only
                         have_q = True
                     _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, 2, buf)
                 samples[isamp, 0] = buf[0]
