@@ -32,16 +32,7 @@ FIXED_CC = 4.22  # N s/m: the rule's C_c for the prototype at 4 Hz, rounded
 sys.path.insert(0, HERE)
 
 from _plain import plain_initial_phase, plain_simulate  # noqa: E402
-
-
-def best(fn, repeat):
-    """(best wall time [s], the last return value) of ``repeat`` calls."""
-    ts, out = [], None
-    for _ in range(max(1, repeat)):
-        t = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t)
-    return min(ts), out
+from _timing import best  # noqa: E402
 
 
 def rel(a, b):

@@ -32,6 +32,9 @@ import time
 
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _timing import best  # noqa: E402
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 EXAMPLE = os.path.join(ROOT, "examples", "paper-prototype.toml")
@@ -39,16 +42,6 @@ CC_PROTO = 4.22  # N s/m: the paper's rule's C_c for the prototype at 4 Hz, roun
 CC_STIFF = 50.0  # N s/m
 CC_SWEEP = (CC_PROTO, 15.0, 50.0, 500.0)
 REVOLUTIONS = 10
-
-
-def best(fn, repeat):
-    """(best wall time [s], the last return value) of ``repeat`` calls."""
-    ts, out = [], None
-    for _ in range(max(1, repeat)):
-        t = time.perf_counter()
-        out = fn()
-        ts.append(time.perf_counter() - t)
-    return min(ts), out
 
 
 def random_designs(base, n, seed=1):

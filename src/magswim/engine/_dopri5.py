@@ -166,12 +166,7 @@ def dense_eval(p, y0, contact, h, t0, hh, x):
     out = np.empty(n)
     m.rhs(t0, y0, p, contact, h, f)
     rk_step(t0, y0, f, hh, p, contact, h, K, y_new, f_new, work, 1.0, np.ones(n))
-    for i in range(n):
-        for c in range(4):
-            acc = 0.0
-            for j in range(7):
-                acc += K[j, i] * _P[j, c]
-            Q[i, c] = acc
+    make_q(K, Q, n)
     dense(t0 + x * hh, t0, hh, y0, Q, n, out)
     return out
 
