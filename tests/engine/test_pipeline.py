@@ -85,10 +85,12 @@ def test_sweep_warm_start_needs_few_solves(prototype):
     pl.solve_batch_serial(P, Q, pl.EVENT_ROWS, sc, st, True)
     assert np.all(st[:, pl.Stats.STATUS] == Status.OK)
     assert st[:, pl.Stats.CC_SOLVES].mean() <= 3.0
-    # and the warm-started answers agree with cold single solves within the precision
+    # the answer is a point of the design's own grid: warm-started, cold, or by the reference
+    # engine, the same C_c to the last bit
     for i in (0, 20, 40):
         cold = magswim.simulate(designs[i]).contact_damping_Ns_per_m
-        assert sc[i, SC.contact_damping_Ns_per_m] == pytest.approx(cold, rel=designs[i].contact.damping_precision)
+        assert sc[i, SC.contact_damping_Ns_per_m] == cold
+    assert magswim.simulate(designs[20], engine="reference").contact_damping_Ns_per_m == sc[20, SC.contact_damping_Ns_per_m]
 
 
 def test_batch_uses_the_warm_start(prototype):
