@@ -13,6 +13,21 @@ from .physics import model as m
 from .result import SimulationResult
 
 
+class _Series:
+    """The time series of a result, built from the window's samples when first asked for (a
+    plain object, so that a result pickles before and after)."""
+
+    def __init__(self, p, t, zzd):
+        self.p, self.t, self.zzd = p, t, zzd
+
+    def __call__(self):
+        if self.p is None:
+            import xarray as xr
+
+            return xr.Dataset()
+        return timeseries(self.p, self.t, self.zzd)
+
+
 def entry_points() -> list:
     """The top-level compiled functions ``simulate`` calls (to tell whether compiling is needed)."""
     return [pl.solve_design, *_engine_entry_points()]
@@ -54,11 +69,6 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
         "nevents": int(s.stat(pl.Stats.N_EVENTS)), "contact_rule_solves": int(s.stat(pl.Stats.CC_SOLVES)),
     }
     solved = s.status in ("ok", "not_periodic") and s.solved
-    if solved:
-        series = lambda: timeseries(s.p, s.window_t, s.window_zzd)  # noqa: E731 (built when first used)
-    else:
-        import xarray as xr
-
-        series = xr.Dataset
+    series = _Series(s.p, s.window_t, s.window_zzd) if solved else _Series(None, None, None)
     solver["wall_time_s"] = time.perf_counter() - t_start
     return SimulationResult(design, s.scalars, series, s.status, s.message, s.steady and solved, solver)

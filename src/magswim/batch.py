@@ -43,7 +43,7 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     import numba
 
     from .analysis import pipeline as pl
-    from .analysis.outputs import N_SC, SC, scalars_from_row
+    from .analysis.outputs import N_SC, scalars_from_row
     from .engine import describe
 
     rows = []
@@ -78,9 +78,13 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
             for k in range(a, b):
                 i = good[k]
                 st = ST[k]
+                if int(st[pl.Stats.STATUS]) == int(pl.Status.TOO_MANY_EVENTS) and st[pl.Stats.N_EVENTS] > pl.EVENT_ROWS:
+                    s = pl.solve(designs[i], "fast")  # the shared event buffer was too small: alone
+                    results[i] = (s.scalars, s.status, s.message)
+                    continue
                 results[i] = (scalars_from_row(SC_[k]), *describe(
                     int(st[pl.Stats.STATUS]), cycle=int(st[pl.Stats.CYCLE]), periods=int(st[pl.Stats.PERIODS]),
-                    max_periods=designs[i].solver.max_periods, damping=SC_[k, SC.contact_damping_Ns_per_m]))
+                    max_periods=designs[i].solver.max_periods, damping=st[pl.Stats.CC_LAST]))
             done[0] += b - a
             if progress:
                 progress(done[0])

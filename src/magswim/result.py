@@ -93,7 +93,7 @@ class SimulationResult:
         """Time series as CSV (column headers carry units); scalars, status and the design as '#' lines."""
         path = Path(path)
         ds = self.timeseries
-        names = [k for k in ds.data_vars if ds[k].dims == ("time",)]
+        names = [k for k in ds.data_vars if ds[k].dims == ("time",)] if "time" in ds.dims else []
         buf = io.StringIO()
         buf.write(f"# magswim result: {self.design.name}\n")
         buf.write(f"# status = {self.status}\n# message = {self.message}\n")
@@ -106,8 +106,9 @@ class SimulationResult:
             buf.write(f"#design| {line}\n")
         header = ["time [s]"] + [f"{k} [{ds[k].attrs.get('units', '')}]" for k in names]
         buf.write(",".join(header) + "\n")
-        arr = np.column_stack([ds["time"].values] + [ds[k].values for k in names])
-        np.savetxt(buf, arr, delimiter=",", fmt="%.17g")
+        if "time" in ds.dims:  # a failed run has no time series: the header lines only
+            arr = np.column_stack([ds["time"].values] + [ds[k].values for k in names])
+            np.savetxt(buf, arr, delimiter=",", fmt="%.17g")
         path.write_text(buf.getvalue(), encoding="utf-8")
         return path
 
@@ -150,7 +151,7 @@ def load_result(path: str | Path) -> SimulationResult:
                 header = line.split(",")
             else:
                 rows.append([float(x) for x in line.split(",")])
-        arr = np.array(rows)
+        arr = np.array(rows, dtype=float).reshape(-1, len(header))
         names = [h.split(" [")[0] for h in header]
         units = [h.split(" [")[1].rstrip("]") if " [" in h else "" for h in header]
         ds = xr.Dataset({n: ("time", arr[:, i + 1], {"units": u}) for i, (n, u) in enumerate(zip(names[1:], units[1:]))},

@@ -197,3 +197,50 @@ def test_effects_are_chosen_in_the_design_file(prototype):
     phi = np.linspace(0.0, 1.0, 7)
     direct = np.array([m.magnetic_at(p[m.P_Z0], x, p)[:3] for x in phi])
     np.testing.assert_array_equal(frozen.frozen_torque_series(phi, p), direct)
+
+
+def test_weak_magnets_solve_alike_in_both_engines(prototype):
+    """A weak rotor (7.5e-5 A m^2): an event root where z' comes out exactly 0 used to make the
+    compiled loop alternate contact on/off at one instant until the event buffer was full, and the
+    rule then reported a run at C_c = 0. Both engines now agree."""
+    d = prototype.with_changes({"magnets.dipole_moment": "7.538781950776727e-05 A*m^2", "drive.frequency": 3})
+    a, b = magswim.simulate(d), magswim.simulate(d, engine="reference")
+    assert a.status == b.status == "ok"
+    assert a.contact_damping_Ns_per_m == b.contact_damping_Ns_per_m > 0.0
+    assert a.thrust_per_flap_N == pytest.approx(b.thrust_per_flap_N, rel=1e-6)
+
+
+def test_event_buffer_grows_when_a_run_needs_it(prototype, monkeypatch):
+    monkeypatch.setattr(pl, "EVENT_ROWS", 8)
+    s = pl.solve(prototype, "fast")
+    assert s.status == "ok" and len(s.events) > 8
+    assert s.scalars["contact_damping_Ns_per_m"] == magswim.simulate(prototype).contact_damping_Ns_per_m
+
+
+def test_no_damping_found_says_how_far_it_looked(prototype):
+    """An integrator whose damper never acts: every run goes through the wall, the rule gives up
+    with status 'failed' and a message with the largest C_c it tried (not an exception)."""
+    from magswim.engine import Engine
+
+    def no_damper(p, *args):
+        q = p.copy()
+        q[m.P_CC] = 0.0
+        return _loop.advance(q, *args)
+
+    s = pl.solve(prototype, Engine("no-damper", "test", no_damper, False))
+    assert s.status == "failed" and s.code == Status.NO_DAMPING
+    assert "contact.damping" in s.message and "nan" not in s.message
+    tried = s.stat(pl.Stats.CC_LAST)
+    assert tried > 1e6 * pl.settings(prototype)[pl.Q.CC_GUESS] and f"{tried:g}" in s.message
+
+
+def test_results_pickle_and_failed_results_export(prototype, tmp_path):
+    import pickle
+
+    r = magswim.simulate(prototype)
+    again = pickle.loads(pickle.dumps(r))  # before the lazy time series is built
+    assert again.scalars == r.scalars and again.timeseries["z"].size == r.timeseries["z"].size
+    bad = magswim.simulate(prototype.with_changes({"contact.damping": 0.05}))
+    assert bad.status == "penetrated" and bad.timeseries.sizes.get("time", 0) == 0
+    back = magswim.load_result(bad.to_csv(tmp_path / "bad.csv"))
+    assert back.status == "penetrated" and back.scalars == pytest.approx(bad.scalars)

@@ -23,12 +23,9 @@ x* is both the Newton check and, when the map is not smooth enough, the next mar
 **C_c rule** (Sec. III-A6, "C_c is increased until the no-penetration condition is obtained"):
 the smallest C_c, to ``contact.damping_precision``, for which the flap magnet never goes more
 than ``contact.penetration_tolerance`` below the wall during the whole run from rest (a march,
-no shooting). The deepest penetration pen(C_c) is smooth and monotone, locally a power law
-pen ~ C_c^-b, so the search is a secant in (log C_c, log pen), safeguarded by the bracket of
-runs that passed and failed; it ends when a passing run's C_c is within the precision of the
-threshold, shown either by a failing run within the precision or by the secant through two
-runs less than 50 % apart. The chosen run is the design's result (a march at that C_c). In a
-batch each design starts from its neighbour's threshold and slope (:func:`solve_batch`).
+no shooting), on the grid c0 (1 + precision)^k (see :func:`contact_rule`; docs/model.md). The
+chosen run is the design's result (a march at that C_c). In a batch each design starts from its
+neighbours' threshold and slope (:func:`solve_batch`).
 
 All SI. Packed arrays have named layouts: :class:`Q` (settings), :class:`Info` (one steady
 run), :class:`Stats` (one design), :class:`magswim.analysis.outputs.SC` (the scalars).
@@ -130,6 +127,7 @@ class Stats(IntEnum):
     CC_SLOPE = 11  # b of pen ~ C_c^-b near the threshold (warm start of the next design)
     CC_INACTIVE = 12  # 1: no C_c needed (the flap never penetrates)
     PENETRATION = 13  # deepest penetration of the chosen run [m]
+    CC_LAST = 14  # the last C_c the rule tried (its message when no C_c prevents penetration)
 
 
 N_STATS = len(Stats)
@@ -502,9 +500,7 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop):
         return st, np.inf
     if st == _STOPPED:
         return _PENETRATED, np.nan
-    n_ev = int(info[Info.N_EVENTS])
-    if n_ev > ev.shape[0]:
-        return st, p[m.P_Z0] + p[m.P_BAND] - info[Info.ZMIN_RUN]
+    n_ev = int(info[Info.N_EVENTS])  # <= the buffer's rows: steady reports an overflow as a failure
     zmin = np.inf
     for i in range(n_ev):
         kind = int(ev[i, 1])
@@ -524,15 +520,17 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     """The paper's rule for C_c (see the module's docstring); p[P_CC] is overwritten.
 
     The answer is a point of the fixed grid g_k = c0 (1 + precision)^k (c0 = q[CC_GUESS], the
-    design's physical first guess): the smallest g_k whose run passes, shown by a passing run at
-    g_k and a failing one at g_(k-1). It is a property of the design alone, whatever the search
-    path (a warm start, either engine), within one precision step above the threshold.
+    design's physical scale): the smallest g_k whose run passes, shown by a passing run at g_k and
+    a failing one at g_(k-1), within one precision step above the threshold. Where pass/fail is
+    monotone in C_c it is a property of the design alone, whatever the search path (a warm start,
+    either engine); with very weak rotors, whose flap also creeps in at high C_c, the passing
+    values form islands and another start can end on another island.
 
     The search predicts the threshold from the depth D of the deepest excursion into the band,
     measured from its top z0 + delta_c (a fail is D > delta_c + tolerance, i.e. more than the
     tolerance below z0): a damper stopping a mass m-bar arriving at speed v needs
-    D ~ m-bar v / C_c, so D ~ C_c^-b, b near 1, is smooth and monotone, and the secant in
-    (log C_c, log D) lands within a grid step or two. Runs through the band give no depth: the
+    D ~ m-bar v / C_c, so D ~ C_c^-b, b near 1, is smooth (and monotone, but for very weak
+    rotors), and the secant in (log C_c, log D) lands within a grid step or two. Runs through the band give no depth: the
     next C_c is 4x larger, or the damper estimate m-bar |v| / D* from the fastest approach.
     ``guess`` > 0: start one grid step below it (a neighbouring design's threshold), else below
     the creep estimate F_a tau_m / D* (F_a the mean attraction on the resting flap: the damping
@@ -540,9 +538,10 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     ``slope`` > 0: the b to use before two runs measure it (else DEFAULT_SLOPE). The start changes the
     number of runs, never the answer.
 
-    res (6,): [C_c, its penetration below z0, solves, inactive (1: the floor c0 / 4^7 already
-    passes: no damping is needed), 1 (the buffers hold the run at the chosen C_c: it is kept
-    when a failing run comes after it), b].
+    res (8, zeros): [C_c (the last one tried when none is found), its penetration below z0,
+    solves, inactive (1: the floor c0 / 4^7 already passes: no damping is needed), 1 (the
+    buffers hold the run at the chosen C_c: it is kept when a failing run comes after it), b,
+    right-hand-side evaluations and steps of all the runs].
     Returns the status of the chosen run, or NO_DAMPING."""
     tol = p[m.P_PENTOL]
     band = p[m.P_BAND]
@@ -582,7 +581,10 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         # fails, only that is needed; if it passes, it runs to the end like any other
         st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, expect_fail and q[0] == q[0])
         solves += 1
+        res[6] += info[Info.NFEV]
+        res[7] += info[Info.NSTEPS]
         if st != _OK and st != _NOT_PERIODIC and st != _PENETRATED:
+            res[0] = c
             res[2] = solves
             return st  # the integration itself failed
         last_k = k
@@ -806,13 +808,22 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     sc[SC.initial_phase_rad] = p[m.P_PHI0]
     have_run = False
     st_run = _OK
+    rule_nfev = 0.0
+    rule_nsteps = 0.0
     if q[Q.AUTO] != 0.0:
-        res = np.zeros(6)
+        res = np.zeros(8)
         st = contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res)
         stats[Stats.CC_SOLVES] = res[2]
-        if st == _NO_DAMPING:
+        stats[Stats.CC_LAST] = res[0]
+        # every run of the rule counts (the chosen one is counted with the run below)
+        rule_nfev = res[6] - info[Info.NFEV]
+        rule_nsteps = res[7] - info[Info.NSTEPS]
+        if st != _OK and st != _NOT_PERIODIC:  # no C_c prevents penetration, or a run failed
             sc[SC.contact_damping_Ns_per_m] = np.nan
             stats[Stats.STATUS] = st
+            stats[Stats.N_EVENTS] = info[Info.N_EVENTS]
+            stats[Stats.NFEV] = res[6]
+            stats[Stats.NSTEPS] = res[7]
             return st
         stats[Stats.CC_SLOPE] = res[5]
         stats[Stats.CC_INACTIVE] = res[3]
@@ -830,8 +841,9 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     stats[Stats.PERIODS] = n
     stats[Stats.CYCLE] = cycle
     stats[Stats.PATH] = info[Info.PATH]
-    stats[Stats.NFEV] = info[Info.NFEV]
-    stats[Stats.NSTEPS] = info[Info.NSTEPS]
+    stats[Stats.NFEV] = info[Info.NFEV] + rule_nfev
+    stats[Stats.NSTEPS] = info[Info.NSTEPS] + rule_nsteps
+    stats[Stats.N_EVENTS] = n_ev
     stats[Stats.PENETRATION] = max(0.0, p[m.P_Z0] - info[Info.ZMIN_RUN])
     if st_run != _OK and st_run != _NOT_PERIODIC:
         stats[Stats.STATUS] = st_run
@@ -991,6 +1003,7 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
     if n_win > _MAX_WINDOW:  # the usual one-period cycle first; a second pass when it is longer
         n_win = sol.average_cycles * sol.samples_per_period + 1
     rows = EVENT_ROWS
+    rule = None
     while True:
         ev = np.empty((rows, 4))
         sc = np.full(N_SC, np.nan)
@@ -999,6 +1012,9 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
         win_s = np.empty((n_win, 2))
         y_ends = np.empty((2, m.N_STATE))
         code = int(fn(p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0))
+        if rule is not None:  # the second pass runs the rule's choice again: keep the rule's record
+            for k in (Stats.CC_SOLVES, Stats.CC_SLOPE, Stats.CC_INACTIVE, Stats.CC_LAST):
+                stats[k] = rule[k]
         n_ev = int(stats[Stats.N_EVENTS])
         if code == _TOO_MANY and n_ev > rows and rows < _MAX_EVENT_ROWS:
             rows = min(_MAX_EVENT_ROWS, 4 * n_ev)
@@ -1012,10 +1028,11 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
                 q = q.copy()
                 q[Q.AUTO] = 0.0
                 q[Q.SHOOT] = 0.0
+                rule = stats.copy()
             continue
         break
     status, message = describe(code, cycle=int(stats[Stats.CYCLE]), periods=int(stats[Stats.PERIODS]),
-                               max_periods=sol.max_periods, damping=sc[SC.contact_damping_Ns_per_m])
+                               max_periods=sol.max_periods, damping=stats[Stats.CC_LAST])
     p_run = p.copy()
     if not math.isnan(sc[SC.contact_damping_Ns_per_m]):
         p_run[m.P_CC] = sc[SC.contact_damping_Ns_per_m]

@@ -107,6 +107,17 @@ def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new,
 
 
 @njit(cache=True, nogil=True)
+def _same_function(kind, ended):
+    """True when event ``kind`` watches the function whose zero ``ended`` the previous segment:
+    the torque sign, or z' (contact on/off at z' = 0 in the band, and the recorded extrema)."""
+    if ended == m.EV_TORQUE:
+        return kind == m.EV_TORQUE
+    if ended == m.EV_ENTER_ZD or ended == m.EV_EXIT_ZD:
+        return kind == m.EV_ENTER_ZD or kind == m.EV_EXIT_ZD or kind == m.EV_ZMIN or kind == m.EV_ZMAX
+    return False
+
+
+@njit(cache=True, nogil=True)
 def _record_event(ev, n_ev, t, kind, z, zd):
     if n_ev < ev.shape[0]:
         ev[n_ev, 0] = t
@@ -163,6 +174,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     n_fallback = 0
     terminated = False
     term_kind = -1
+    term_dir = 0
+    r_dir = 0
     for _seg in range(100000):
         if t >= t1:
             ok_loop = True
@@ -177,11 +190,12 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             cnt[Count.NFEV] += 1
         for k in range(nw):
             g[k] = m.event_value(kinds[k], t, y, p)
-            if kinds[k] == m.EV_TORQUE and term_kind == m.EV_TORQUE and dirs[k] != 0:
-                # the segment starts on the torque zero that ended the last one, where T is zero to
-                # round-off with either sign: take the sign before the crossing now watched, or a
-                # second zero inside the first step would be missed (and the Heaviside left wrong)
-                g[k] = -dirs[k] * max(abs(g[k]), 1e-300)
+            if _same_function(kinds[k], term_kind):
+                # the segment starts on the zero of this function that ended the last one, where it
+                # is zero to round-off with either sign: take the sign it has just after that
+                # crossing, or the same zero is found again (and the mode flipped back, or a
+                # zero-length segment repeated) and a second zero in the first step is missed
+                g[k] = term_dir * max(abs(g[k]), 1e-300)
                 guarded[k] = True
             else:
                 guarded[k] = False
@@ -244,6 +258,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                         if a == 0 or r < t_e:
                             t_e = r
                             r_event = kinds[act[a]]
+                            r_dir = dirs[act[a]]
                     h_e = t_e - t
                     if h_e > 0.0:
                         nf_before = cnt[Count.NFEV]
@@ -311,6 +326,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     if terms[k]:
                         terminated = True
                         term_kind = kinds[k]
+                        term_dir = dirs[k]
                         t_end = roots[a]
                         _dopri5.dense(t_end, t_old, hh, y_old, Q, n, y)
                         break
@@ -318,6 +334,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 n_ev = _record_event(ev, n_ev, t, r_event, y[0], y[1])
                 terminated = True
                 term_kind = r_event
+                term_dir = r_dir
             # ---- samples in [t_old, t_end]
             while isamp < ns and sample_t[isamp] <= t_end:
                 if step_radau:

@@ -15,25 +15,28 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from ..physics import model as m
+from . import _loop
 from ._loop import Rec
 from .status import Status
 
 _MAX_SEGMENTS = 100000
 
 
-def _event_functions(p, watched, t_start, guard_kind):
-    """The watched events for solve_ivp. A segment that starts on the root of the event that
-    ended the previous one (``guard_kind``, the torque sign: the same function, now watched in
-    the other direction) starts where that function is zero to round-off with either sign;
-    solve_ivp could then "find" the same root again in the first step and flip the mode back,
-    missing the next real crossing. So at the segment's first point that function takes the
-    sign it has before its watched crossing."""
+def _event_functions(p, watched, t_start, ended, ended_dir):
+    """The watched events for solve_ivp. A segment starts on the zero of the event that ended
+    the previous one (``ended``, crossing in direction ``ended_dir``); the events that watch the
+    same function (the torque sign; or z') start where it is zero to round-off with either sign,
+    and solve_ivp could "find" that zero again in the first step (flipping the mode back, or
+    repeating zero-length segments) and miss the next real crossing. So at the segment's first
+    point they take the sign the function has just after that crossing (as the compiled loop)."""
     funcs = []
     for kind, direction, terminal in watched:
-        def g(tt, yy, kind=kind, direction=direction):
+        guarded = _loop._same_function(kind, ended)
+
+        def g(tt, yy, kind=kind, guarded=guarded):
             v = m.event_value(kind, tt, yy, p)
-            if kind == guard_kind and tt == t_start and direction != 0:
-                return -direction * max(abs(v), 1e-300)
+            if guarded and tt == t_start:
+                return ended_dir * max(abs(v), 1e-300)
             return v
         g.direction = direction
         g.terminal = terminal
@@ -62,7 +65,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     stopped = False
     status = Status.OK
     first_step = None
-    guard = -1  # the event that ended the previous segment, when its function is watched again
+    ended, ended_dir = -1, 0  # the terminal event that ended the previous segment, its direction
     have_samples = sample_t.shape[0] > 0
 
     def record(ti, kind, zi, zdi):
@@ -75,7 +78,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
         if t >= t1:
             break
         watched = m.active_events(mode[0], mode[1], stop_on_penetration)
-        sol = solve_ivp(f, (t, t1), y, method="RK45", rtol=rtol, atol=atol, events=_event_functions(p, watched, t, guard),
+        sol = solve_ivp(f, (t, t1), y, method="RK45", rtol=rtol, atol=atol, events=_event_functions(p, watched, t, ended, ended_dir),
                         dense_output=True, first_step=first_step)
         nfev += sol.nfev
         nsteps += len(sol.t) - 1
@@ -111,8 +114,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 stopped = True
                 status = Status.PENETRATED
                 break
+            ended, ended_dir = kind, dict((k, d) for k, d, _t in watched)[kind]
             mode[0], mode[1] = m.next_mode(kind, mode[0], mode[1])
-            guard = kind if kind == m.EV_TORQUE else -1
             # restart with a step of the size the solver was using
             first_step = None
             if len(sol.t) > 2:
