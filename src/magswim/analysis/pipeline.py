@@ -567,13 +567,16 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     sv_ring_y = ring_y[:0].copy()
     sv_y = y.copy()
     sv_info = info.copy()
-    if guess <= 0.0:
+    # warm (a neighbour's threshold): the first run is aimed one grid step below it and stops at
+    # its first penetration; if it fails, the run at the guess is likely the answer
+    warm = guess > 0.0
+    if not warm:
         # cold: the damping that lets a resting flap creep in by the allowed depth during one
         # flapping period under the mean rotor attraction (a physical scale, often within 2x)
         guess = mean_attraction(p) * q[Q.TAU_M] / target_depth
     x = math.log(guess / c0) / lr - 1.0 if guess > 0.0 else 0.0
     k_next = int(math.ceil(x))
-    expect_fail = False
+    expect_fail = warm
     for _ in range(200):
         k = max(k_next, k_floor)
         c = c0 * math.exp(k * lr)
