@@ -7,6 +7,23 @@ class MagswimError(Exception):
     """Base class of every error magswim raises on purpose."""
 
 
+#: the most characters of a received value an error message quotes
+QUOTE_CHARS = 60
+
+
+def _quote(value) -> str:
+    """repr of a received value, cut to a short prefix (a value can be a megabyte long, or nested
+    a thousand levels deep)."""
+    try:
+        text = repr(value) if not isinstance(value, str) else repr(value[: QUOTE_CHARS + 1])
+    except RecursionError:
+        return f"<a {type(value).__name__} nested too deep to show>"
+    if len(text) > QUOTE_CHARS:
+        size = f"{len(value):,} characters" if isinstance(value, str) else type(value).__name__
+        return f"{text[:QUOTE_CHARS]}... ({size})"
+    return text
+
+
 class DesignError(MagswimError, ValueError):
     """A design value is invalid.
 
@@ -25,7 +42,7 @@ class DesignError(MagswimError, ValueError):
         self.value = value
         self.allowed = allowed
         self.hint = hint
-        msg = f"{field}: must be {allowed}; instead received {value!r}"
+        msg = f"{field}: must be {allowed}; instead received {_quote(value)}"
         if hint:
             msg += f". {hint}"
         super().__init__(msg)

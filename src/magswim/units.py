@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 
 import pint
 
 ureg = pint.UnitRegistry()
+ureg.define("rev = revolution")  # as users of the robot write spindle speeds (rev/s; rpm is pint's)
 Q_ = ureg.Quantity
 
 # Names of dimensions used in error messages, keyed by SI unit string.
@@ -35,6 +37,23 @@ _DIMENSION_NAMES = {
 }
 
 
+#: the longest value string accepted (checked before anything parses it)
+MAX_VALUE_CHARS = 100
+
+# A value is a number and an optional unit, nothing else: no arithmetic is evaluated. The number
+# is read by float(); the unit is a product/quotient of unit names with small integer powers
+# ("mm", "kg/m^3", "A*m^2", "N s/m", "1/min"), and only then handed to pint.
+_NUMBER = r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d{1,3})?"
+_NAME = r"[A-Za-z\u00b5\u03bc\u03a9\u00b0]{1,24}(?:\s*(?:\^|\*\*)\s*[+-]?\d{1,2})?"
+_UNIT = rf"(?:1\s*/\s*)?{_NAME}(?:\s*[*/\u00b7]\s*{_NAME}|\s+{_NAME})*"
+_VALUE = re.compile(rf"\s*({_NUMBER})\s*({_UNIT})?\s*")
+
+#: units of a rotational speed: for a frequency field they count revolutions (240 rpm = 4 Hz,
+#: 25.13 rad/s = 4 Hz, 4 rev/s = 4 Hz), not radians per second
+_ANGLE_UNITS = {"radian", "degree", "revolution", "rev", "turn", "revolutions_per_minute", "revolutions_per_second",
+                "arcminute", "arcsecond", "gradian", "cycle"}
+
+
 def dimension_name(si_unit: str) -> str:
     return _DIMENSION_NAMES.get(si_unit, f"a quantity in {si_unit}")
 
@@ -54,26 +73,57 @@ def parse_quantity(value, si_unit: str, field: str, example: str | None = None) 
     if isinstance(value, numbers.Real):
         out = float(value)
     elif isinstance(value, (str, pint.Quantity)):
-        if isinstance(value, str) and not any(ch.isdigit() for ch in value):
-            raise DesignError(field, value, allowed, hint="a number is needed (a bare unit is not a value)")
-        try:
-            q = Q_(value) if isinstance(value, str) else value
-        except Exception as exc:  # pint raises many kinds of errors on bad strings
-            raise DesignError(field, value, allowed, hint=f"could not parse it ({type(exc).__name__})") from None
+        if isinstance(value, str):
+            q = _parse_text(value, field, allowed)
+        else:
+            q = value
         if not isinstance(q, pint.Quantity):  # a bare number in a string
             out = float(q)
         else:
             try:
-                out = float(q.to(si_unit if si_unit else "dimensionless").magnitude)
+                out = _to_si(q, si_unit)
             except pint.DimensionalityError:
                 raise DesignError(
                     field, value, allowed, hint=f"it has units of {q.dimensionality}"
                 ) from None
+            except (OverflowError, ZeroDivisionError, ValueError):
+                raise DesignError(field, value, allowed, hint="it is out of the range of numbers") from None
     else:
         raise DesignError(field, value, allowed)
     if not math.isfinite(out):
         raise DesignError(field, value, "a finite number (not NaN or infinity)")
     return out
+
+
+def _parse_text(text: str, field: str, allowed: str):
+    """A number (float) or a pint Quantity from a value string, by the grammar above."""
+    from .errors import DesignError
+
+    if len(text) > MAX_VALUE_CHARS:
+        raise DesignError(field, text, allowed, hint=f"a value is at most {MAX_VALUE_CHARS} characters")
+    if not any(ch.isdigit() for ch in text):
+        raise DesignError(field, text, allowed, hint="a number is needed (a bare unit is not a value)")
+    match = _VALUE.fullmatch(text)
+    if match is None:
+        raise DesignError(field, text, allowed, hint="write a number with an optional unit, e.g. '20.5 mm' "
+                          "(a decimal point, no arithmetic, no thousands separators)")
+    number, unit = float(match.group(1)), match.group(2)
+    if not math.isfinite(number):
+        raise DesignError(field, text, "a finite number (not NaN or infinity)")
+    if not unit:
+        return number
+    try:
+        return Q_(number, ureg.parse_units(unit.replace("\u00b7", "*")))
+    except Exception as exc:  # pint raises several kinds of errors for unknown units
+        raise DesignError(field, text, allowed, hint=f"unknown unit {unit!r} ({type(exc).__name__})") from None
+
+
+def _to_si(q, si_unit: str) -> float:
+    """The magnitude of ``q`` in ``si_unit``; a rotational speed given for a frequency counts
+    revolutions per second."""
+    if si_unit == "Hz" and any(name in _ANGLE_UNITS for name, _power in q.unit_items()):
+        return float(q.to("revolution/s").magnitude)
+    return float(q.to(si_unit if si_unit else "dimensionless").magnitude)
 
 
 def format_quantity(value_si: float, si_unit: str, display_unit: str) -> str:
