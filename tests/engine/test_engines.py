@@ -11,7 +11,7 @@ from magswim.analysis import pipeline as pl
 from magswim.analysis.frozen import frozen_torque_series
 from magswim.analysis.outputs import frozen_outputs
 from magswim.api import initial_phase
-from magswim.engine import ENGINES, Status, _dopri5, _loop, _radau, get_engine, integrate
+from magswim.engine import ENGINES, _dopri5, _radau, get_engine, integrate
 from magswim.physics import model as m
 
 KEYS = ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "peak_torque_moving_Nm", "beats_per_minute")

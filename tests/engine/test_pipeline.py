@@ -22,7 +22,6 @@ def test_interpreted_pipeline_is_the_compiled_one(prototype):
     bit for bit (so the analysis exists once; only the integrator differs between engines)."""
     d = prototype.with_changes({"drive.frequency": 5.0})
     compiled = pl.solve(d, ENGINES["fast"])
-    same_loop = pl.Solution  # noqa: F841 (type only)
     from magswim.engine import Engine
 
     interp = pl.solve(d, Engine("interp", "compiled loop, interpreted pipeline", _loop.advance, False))

@@ -509,6 +509,49 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop):
     return st, p[m.P_Z0] + p[m.P_BAND] - zmin
 
 
+@kernel
+def _aim(k, depth, target_depth, b, flat, kl, kh, k_floor, lr, c0, c_wall, big):
+    """The C_c rule's next grid index after a run at index k with ``depth`` (NaN: a fail stopped at
+    its first penetration; inf: through the wall; -inf: never came down), and whether that run is
+    expected to fail (then it stops at its first penetration). The aim is the first grid point at
+    or above the threshold the power law D ~ C_c^-b predicts, taken from the fail side when the run
+    just made passed (so that the answer's run comes last); it stays inside the bracket (kl, kh)
+    of the indices known to fail and to pass, and bisects it when the aim leaves it. ``c_wall``:
+    the damper estimate m-bar |v| / D* from the run's fastest approach."""
+    step4 = int(math.ceil(math.log(4.0) / lr))
+    expect_fail = False
+    if depth != depth:
+        k_next = k + 1  # a stopped fail: the next grid point up
+    elif 0.0 < depth < np.inf and not flat:
+        x_est = k + math.log(depth / target_depth) / (b * lr)
+        k_next = int(math.ceil(x_est))
+        if k_next - 1 > kl and k_next - 1 != k:
+            k_next -= 1  # the expected fail first, so that the answer's run comes last
+            expect_fail = True
+        elif k_next == k and depth <= target_depth:
+            k_next = k - 1  # this run is the candidate: check the point below it
+            expect_fail = True
+        k_next = min(max(k_next, k - 4 * step4), k + 4 * step4)
+    elif depth > target_depth:
+        k_next = k + step4
+        if depth == np.inf and c_wall > 0.0:  # through the wall: at least the damper estimate
+            k_next = max(k_next, int(math.ceil(math.log(c_wall / c0) / lr)))
+    elif depth > 0.0:
+        k_next = k - step4
+    else:
+        k_next = k_floor  # never came down: no damping may be needed
+    if k_next <= kl or k_next >= kh:
+        if kl > -big and kh < big:
+            k_next = (kl + kh) // 2
+            if k_next <= kl:
+                k_next = kl + 1
+        elif k_next <= kl:
+            k_next = kl + 1
+        else:
+            k_next = kh - 1
+    return k_next, expect_fail
+
+
 #: b of D ~ C_c^-b before two runs measure it: 1 for a pure damper; the spring and the rotor's
 #: pull make it steeper (1.10 at 2-4 Hz for the prototype, 0.7 at 7 Hz). Only the number of runs
 #: depends on it.
@@ -623,42 +666,8 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
             prev_x = k
             prev_d = depth
             have_prev = True
-        # the next grid point: the first at or above the threshold the power law predicts, taken
-        # from the fail side when the run just made passed (so the answer's run comes last)
-        step4 = int(math.ceil(math.log(4.0) / lr))
-        expect_fail = False
-        if depth != depth:
-            k_next = k + 1  # a stopped fail: the next grid point up
-        elif 0.0 < depth < np.inf and not flat:
-            x_est = k + math.log(depth / target_depth) / (b * lr)
-            k_next = int(math.ceil(x_est))
-            if k_next - 1 > kl and k_next - 1 != k:
-                k_next -= 1  # the expected fail first, so that the answer's run comes last
-                expect_fail = True
-            elif k_next == k and depth <= target_depth:
-                k_next = k - 1  # this run is the candidate: check the point below it
-                expect_fail = True
-            k_next = min(max(k_next, k - 4 * step4), k + 4 * step4)
-        elif depth > target_depth:
-            k_next = k + step4
-            if depth == np.inf:  # through the wall: at least the damper estimate m-bar |v| / D*
-                c_est = 1.1 * p[m.P_MBAR] * abs(info[Info.ZDMIN_RUN]) / target_depth
-                if c_est > 0.0:
-                    k_next = max(k_next, int(math.ceil(math.log(c_est / c0) / lr)))
-        elif depth > 0.0:
-            k_next = k - step4
-        else:
-            k_next = k_floor  # never came down: no damping may be needed
-        # stay inside the bracket; when the aim leaves it, bisect the indices
-        if k_next <= kl or k_next >= kh:
-            if kl > -big and kh < big:
-                k_next = (kl + kh) // 2
-                if k_next <= kl:
-                    k_next = kl + 1
-            elif k_next <= kl:
-                k_next = kl + 1
-            else:
-                k_next = kh - 1
+        c_wall = 1.1 * p[m.P_MBAR] * abs(info[Info.ZDMIN_RUN]) / target_depth
+        k_next, expect_fail = _aim(k, depth, target_depth, b, flat, kl, kh, k_floor, lr, c0, c_wall, big)
         if k_next > k_ceiling:
             res[0] = c0 * math.exp(k_next * lr)
             res[2] = solves

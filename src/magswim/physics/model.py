@@ -21,7 +21,6 @@ Heaviside of eq. 12). Parameters are packed in one float64 array (see ``P_*``).
 
 from __future__ import annotations
 
-import math
 
 import numpy as np
 from . import effects
