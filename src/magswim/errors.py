@@ -18,6 +18,8 @@ def _quote(value) -> str:
         text = repr(value) if not isinstance(value, str) else repr(value[: QUOTE_CHARS + 1])
     except RecursionError:
         return f"<a {type(value).__name__} nested too deep to show>"
+    except ValueError:  # an int too long to print (Python limits int -> str to 4300 digits)
+        return f"<an integer of {value.bit_length():,} bits>" if isinstance(value, int) else f"<a {type(value).__name__}>"
     if len(text) > QUOTE_CHARS:
         size = f"{len(value):,} characters" if isinstance(value, str) else type(value).__name__
         return f"{text[:QUOTE_CHARS]}... ({size})"

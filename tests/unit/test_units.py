@@ -57,3 +57,14 @@ def test_a_deeply_nested_value_is_described_not_recursed():
     with pytest.raises(DesignError) as err:
         magswim.Design().with_changes({"flap.length": nested})
     assert "flap.length" in str(err.value) and len(str(err.value)) < 400
+
+
+def test_a_huge_integer_is_quoted_by_its_size():
+    with pytest.raises(DesignError) as err:
+        magswim.Design().with_changes({"rotor.n_magnets": 10**5000})
+    assert "rotor.n_magnets" in str(err.value) and "bits" in str(err.value)
+
+
+def test_the_rule_precision_has_a_floor():
+    with pytest.raises(DesignError, match="contact.damping_precision"):
+        magswim.Design().with_changes({"contact.damping_precision": 1e-16})

@@ -111,7 +111,7 @@ class Contact(Section):
     band: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="contact band delta_c; default t_h/10", source="assumption: 'small with respect to t_h'")
     damping: Any = spec_field("auto", kind="quantity_or_auto", unit="N*s/m", display="N*s/m", lo=0.0, doc="contact damping C_c; 'auto' = the paper's rule (smallest C_c leaving no penetration beyond the tolerance)", source="paper Sec. III-A6 rule")
     penetration_tolerance: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="penetration below z0 the rule accepts; default delta_c/10", source="assumption")
-    damping_precision: float = spec_field(0.01, unit="", lo=0.0, hi=1.0, hi_open=True, doc="relative precision of the C_c search", source="assumption: 1%")
+    damping_precision: float = spec_field(0.01, unit="", lo=1e-6, lo_open=False, hi=1.0, hi_open=True, doc="relative precision of the C_c search (the step of its grid; at least 1e-6: a finer step is below what the penetration can resolve)", source="assumption: 1%")
     beat_threshold: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="height above z0 the flap must rise between two counted beats; default 2 delta_c", source="assumption: 'after returning from the maximum-bending configuration'")
 
 
