@@ -127,6 +127,60 @@ def _record_event(ev, n_ev, t, kind, z, zd):
     return n_ev + 1
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _step_events(na, act, roots, kinds, terms, g, guarded, t_old, t, hh, y_old, Q, p, buf, herm, f_old, y, f, ev, n_ev,
+                 n):
+    """The ``na`` events whose functions changed sign over the step [t_old, t] (indices in ``act``):
+    their roots on the step's dense output, in time order, recorded in ``ev`` up to the first
+    terminal one, where the state ``y`` is set. Returns (n_ev, index of the terminal event or -1,
+    its time, the smallest and largest z at the events)."""
+    for a in range(na):
+        fa = g[act[a]] if guarded[act[a]] else np.nan
+        roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, herm, f_old, y, f, fa)
+    # sort the active events by root (insertion sort, few entries)
+    for a in range(1, na):
+        r = roots[a]
+        e = act[a]
+        b = a - 1
+        while b >= 0 and roots[b] > r:
+            roots[b + 1] = roots[b]
+            act[b + 1] = act[b]
+            b -= 1
+        roots[b + 1] = r
+        act[b + 1] = e
+    zmin = np.inf
+    zmax = -np.inf
+    for a in range(na):
+        k = act[a]
+        _dopri5.dense(roots[a], t_old, hh, y_old, Q, 2, buf)
+        n_ev = _record_event(ev, n_ev, roots[a], kinds[k], buf[0], buf[1])
+        zmin = min(zmin, buf[0])
+        zmax = max(zmax, buf[0])
+        if terms[k]:
+            _dopri5.dense(roots[a], t_old, hh, y_old, Q, n, y)
+            return n_ev, k, roots[a], zmin, zmax
+    return n_ev, -1, t, zmin, zmax
+
+
+@njit(cache=True, nogil=True, inline="always")
+def _take_samples(isamp, sample_t, t_end, radau_step, have_q, K, Q, t_old, hh, y_old, f_old, y, f, buf, samples):
+    """(z, z') at the sample times in [t_old, t_end] from the step's dense output (the quintic
+    Hermite of a Radau step, scipy's quartic of a Dormand-Prince step). Returns the next sample."""
+    ns = sample_t.shape[0]
+    while isamp < ns and sample_t[isamp] <= t_end:
+        if radau_step:
+            _radau.hermite(sample_t[isamp], t_old, hh, y_old, f_old, y, f, buf)
+        else:
+            if not have_q:
+                _dopri5.make_q(K, Q, 2)  # the samples need (z, z') only
+                have_q = True
+            _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, 2, buf)
+        samples[isamp, 0] = buf[0]
+        samples[isamp, 1] = buf[1]
+        isamp += 1
+    return isamp
+
+
 @njit(cache=True, nogil=True)
 def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out, rec, stepper):
     """Integrate from t0 to t1 [s] starting in mode (contact, h), restarting at every terminal
@@ -298,55 +352,27 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             t_end = t
             h_abs = h_next
             have_q = False
-            # ---- events inside a Dormand-Prince step
+            # ---- events inside a Dormand-Prince step, then the samples in [t_old, t_end]
             if na > 0:
                 _dopri5.make_q(K, Q, n)
                 have_q = True
-                for a in range(na):
-                    fa = g[act[a]] if guarded[act[a]] else np.nan
-                    roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, step_radau, f_old, y, f,
-                                             fa)
-                # sort the active events by root (insertion sort, few entries)
-                for a in range(1, na):
-                    r = roots[a]
-                    e = act[a]
-                    b = a - 1
-                    while b >= 0 and roots[b] > r:
-                        roots[b + 1] = roots[b]
-                        act[b + 1] = act[b]
-                        b -= 1
-                    roots[b + 1] = r
-                    act[b + 1] = e
-                for a in range(na):
-                    k = act[a]
-                    _dopri5.dense(roots[a], t_old, hh, y_old, Q, 2, buf)
-                    n_ev = _record_event(ev, n_ev, roots[a], kinds[k], buf[0], buf[1])
-                    zmin = min(zmin, buf[0])
-                    zmax = max(zmax, buf[0])
-                    if terms[k]:
-                        terminated = True
-                        term_kind = kinds[k]
-                        term_dir = dirs[k]
-                        t_end = roots[a]
-                        _dopri5.dense(t_end, t_old, hh, y_old, Q, n, y)
-                        break
+                n_ev, i_term, t_term, ez_min, ez_max = _step_events(na, act, roots, kinds, terms, g, guarded, t_old,
+                                                                    t, hh, y_old, Q, p, buf, step_radau, f_old, y, f,
+                                                                    ev, n_ev, n)
+                zmin = min(zmin, ez_min)
+                zmax = max(zmax, ez_max)
+                if i_term >= 0:
+                    terminated = True
+                    term_kind = kinds[i_term]
+                    term_dir = dirs[i_term]
+                    t_end = t_term
             if r_event >= 0:
                 n_ev = _record_event(ev, n_ev, t, r_event, y[0], y[1])
                 terminated = True
                 term_kind = r_event
                 term_dir = r_dir
-            # ---- samples in [t_old, t_end]
-            while isamp < ns and sample_t[isamp] <= t_end:
-                if step_radau:
-                    _radau.hermite(sample_t[isamp], t_old, hh, y_old, f_old, y, f, buf)
-                else:
-                    if not have_q:
-                        _dopri5.make_q(K, Q, 2)  # the samples need (z, z') only
-                        have_q = True
-                    _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, 2, buf)
-                samples[isamp, 0] = buf[0]
-                samples[isamp, 1] = buf[1]
-                isamp += 1
+            isamp = _take_samples(isamp, sample_t, t_end, step_radau, have_q, K, Q, t_old, hh, y_old, f_old, y, f,
+                                  buf, samples)
             zmin = min(zmin, y[0])
             zmax = max(zmax, y[0])
             zdmin = min(zdmin, y[1])
