@@ -27,3 +27,11 @@ def parallel_kernel(fn):
     if _DISABLED:
         return fn
     return numba.njit(cache=True, nogil=True, parallel=True)(fn)
+
+
+def inline_kernel(fn):
+    """A kernel inlined into its callers when they are compiled (numba IR inlining): for the
+    small dispatch kernels in the right-hand side, where a call would cost more than the work."""
+    if _DISABLED:
+        return fn
+    return numba.njit(cache=True, nogil=True, inline="always")(fn)

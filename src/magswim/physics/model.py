@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 from . import effects
-from ._jit import kernel
+from ._jit import inline_kernel, kernel
 from .beam import elastic_force, tip_displacement, tip_slope
 from .contact import contact_indicator
 from .fluid import fluid_force
@@ -84,7 +84,7 @@ def pack_parameters(design, contact_damping: float, phase0: float) -> np.ndarray
 
 
 # ---------------------------------------------------------------- the plug-in effects' dispatch
-@kernel
+@inline_kernel
 def magnetic_at(z, phi, p):
     """(F_m, T_paper, T_complete, U) at flap-magnet position z [m] and rotor angle phi [rad], by
     the law ``magnets.model`` (physics/effects.py)."""
@@ -92,20 +92,20 @@ def magnetic_at(z, phi, p):
     return rotor_sum(z, phi, int(p[P_NM]), p[P_RM], p[P_MROT], p[P_MFLAP], p[P_S0], p, N_SCALAR)
 
 
-@kernel
+@inline_kernel
 def magnetic(z, t, p):
     """(F_m, T_paper, T_complete, U) at position z [m] and time t [s]."""
     return magnetic_at(z, p[P_PHI0] + p[P_OMEGA] * t, p)
 
 
-@kernel
+@inline_kernel
 def fluid(zd, p):
     """F_f [N] at velocity z' [m/s], by the law ``fluid.model``."""
     # one branch per registered fluid model; 'quadratic' is eq. (7)
     return fluid_force(zd, p[P_CF])
 
 
-@kernel
+@inline_kernel
 def contact_force_in_mode(z, zd, contact_mode, p):
     """F_c [N] in contact mode ``contact_mode`` (chi of eq. 8, held in a segment), by the law
     ``contact.law``."""
