@@ -1,8 +1,9 @@
 """Dormand-Prince 5(4), scipy's ``RK45``, as a stepper of the shared loop (:mod:`._loop`).
 
 The method is data (the Butcher tableau ``_C, _A, _B``, the error estimator ``_E``, the
-dense-output matrix ``_P``, order 5 with an order-4 error estimate) and one function,
-:func:`step`, that takes one accepted step with scipy's error control: error norm
+dense-output matrix ``_P``, order 5 with an order-4 error estimate), one step :func:`rk_step`
+and the step-size control :func:`control`, which the loop combines into an accepted step with
+scipy's error control: error norm
 ``RMS(err / (atol + rtol max(|y|, |y_new|)))``, safety 0.9, factors 0.2..10, exponent -1/5,
 scipy's initial-step selection and its quartic dense output. With the same tolerances it
 follows ``solve_ivp(method="RK45")`` step for step. Every evaluation is the model's own
@@ -17,7 +18,6 @@ import numpy as np
 from numba import njit
 
 from ..physics import model as m
-from ._common import Count, clip_step
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
@@ -182,27 +182,17 @@ def make_q(K, Q, n):
             Q[i, c] = acc
 
 
-@njit(cache=True, nogil=True, inline="always")
-def step(t, y, f, h_abs, t1, min_step, p, contact, h, K, y_new, f_new, work, rtol, atol, cnt):
-    """One accepted step from (t, y), f = rhs(t, y), trying h_abs first (scipy's
-    ``RK45._step_impl``): fills K, y_new, f_new. Returns (ok, t_new, h, h_next); ok is False
-    when the step size fell below ``min_step``."""
-    rejected = False
-    while True:
-        if h_abs < min_step:
-            return False, t, 0.0, h_abs
-        t_new, hh = clip_step(t, h_abs, t1)
-        h_abs = hh
-        err = rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol)
-        cnt[Count.NFEV] += 6
-        if err < 1:
-            if err == 0:
-                factor = MAX_FACTOR
-            else:
-                factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
-            if rejected:
-                factor = min(1.0, factor)
-            return True, t_new, hh, h_abs * factor
-        h_abs *= max(MIN_FACTOR, SAFETY * err ** ERR_EXP)
-        rejected = True
-        cnt[Count.NREJ] += 1
+@njit(cache=True, nogil=True)
+def control(err, h_abs, rejected):
+    """scipy's RK45 step-size control after a step of size h_abs with error norm ``err``:
+    (accepted, the next step size). Scalars only: the loop calls :func:`rk_step` itself, so that
+    no array passes through an extra call level in every step (numba counts references there)."""
+    if err < 1:
+        if err == 0:
+            factor = MAX_FACTOR
+        else:
+            factor = min(MAX_FACTOR, SAFETY * err ** ERR_EXP)
+        if rejected:
+            factor = min(1.0, factor)
+        return True, h_abs * factor
+    return False, h_abs * max(MIN_FACTOR, SAFETY * err ** ERR_EXP)

@@ -35,7 +35,7 @@ from numba import njit
 
 from ..physics import model as m
 from . import _dopri5, _radau
-from ._common import EPS, N_BRENT, N_COUNT, Count, brent_next, brent_start
+from ._common import EPS, N_BRENT, N_COUNT, Count, brent_next, brent_start, clip_step
 from .status import Status
 
 #: the steppers, by the name ``solver.contact_stepper`` takes
@@ -269,11 +269,27 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             nf_before = cnt[Count.NFEV]
             recompute_jac = False
             if step_radau:
-                ok, t_new, hh, h_next, recompute_jac = _radau.step(t, y, f, h_abs, t1, min_step, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs,
-                                                                   y_new, f_new, work, rtol, atol, newton_tol, cnt)
+                ok, t_new, hh, h_next, recompute_jac = _radau.step(t, y, f, h_abs, t1, min_step, p, contact, h, J, Z, Zp, F,
+                                                                   W, err_v, sc_v, fw, yp_old, rs, y_new, f_new, work,
+                                                                   rtol, atol, newton_tol, cnt)
             else:
-                ok, t_new, hh, h_next = _dopri5.step(t, y, f, h_abs, t1, min_step, p, contact, h, K, y_new, f_new,
-                                                     work, rtol, atol, cnt)
+                # one accepted Dormand-Prince step: the method (rk_step) and scipy's control
+                ok = True
+                rejected = False
+                while True:
+                    if h_abs < min_step:
+                        ok = False
+                        break
+                    t_new, hh = clip_step(t, h_abs, t1)
+                    h_abs = hh
+                    err = _dopri5.rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol)
+                    cnt[Count.NFEV] += 6
+                    accepted, h_next = _dopri5.control(err, h_abs, rejected)
+                    if accepted:
+                        break
+                    h_abs = h_next
+                    rejected = True
+                    cnt[Count.NREJ] += 1
             if not ok:
                 status = _ST_FAILED
                 break
