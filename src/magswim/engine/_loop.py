@@ -162,25 +162,6 @@ def _step_events(na, act, roots, kinds, terms, g, guarded, t_old, t, hh, y_old, 
     return n_ev, -1, t, zmin, zmax
 
 
-@njit(cache=True, nogil=True, inline="always")
-def _take_samples(isamp, sample_t, t_end, radau_step, have_q, K, Q, t_old, hh, y_old, f_old, y, f, buf, samples):
-    """(z, z') at the sample times in [t_old, t_end] from the step's dense output (the quintic
-    Hermite of a Radau step, scipy's quartic of a Dormand-Prince step). Returns the next sample."""
-    ns = sample_t.shape[0]
-    while isamp < ns and sample_t[isamp] <= t_end:
-        if radau_step:
-            _radau.hermite(sample_t[isamp], t_old, hh, y_old, f_old, y, f, buf)
-        else:
-            if not have_q:
-                _dopri5.make_q(K, Q, 2)  # the samples need (z, z') only
-                have_q = True
-            _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, 2, buf)
-        samples[isamp, 0] = buf[0]
-        samples[isamp, 1] = buf[1]
-        isamp += 1
-    return isamp
-
-
 @njit(cache=True, nogil=True)
 def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out, rec, stepper):
     """Integrate from t0 to t1 [s] starting in mode (contact, h), restarting at every terminal
@@ -368,7 +349,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             t_end = t
             h_abs = h_next
             have_q = False
-            # ---- events inside a Dormand-Prince step, then the samples in [t_old, t_end]
+            # ---- events inside a Dormand-Prince step, then the samples in [t_old, t_end] (written out
+            # here: a kernel taking these arrays would cost reference counting in every step)
             if na > 0:
                 _dopri5.make_q(K, Q, n)
                 have_q = True
@@ -387,8 +369,17 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 terminated = True
                 term_kind = r_event
                 term_dir = r_dir
-            isamp = _take_samples(isamp, sample_t, t_end, step_radau, have_q, K, Q, t_old, hh, y_old, f_old, y, f,
-                                  buf, samples)
+            while isamp < ns and sample_t[isamp] <= t_end:
+                if step_radau:
+                    _radau.hermite(sample_t[isamp], t_old, hh, y_old, f_old, y, f, buf)
+                else:
+                    if not have_q:
+                        _dopri5.make_q(K, Q, 2)  # the samples need (z, z') only
+                        have_q = True
+                    _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, 2, buf)
+                samples[isamp, 0] = buf[0]
+                samples[isamp, 1] = buf[1]
+                isamp += 1
             zmin = min(zmin, y[0])
             zmax = max(zmax, y[0])
             zdmin = min(zdmin, y[1])
