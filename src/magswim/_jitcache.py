@@ -85,19 +85,17 @@ def compile_notice(dispatchers: Iterable, echo: Callable[[str], object],
 
 
 def engine_notice(echo: Callable[[str], object], engine: str | None = None) -> bool:
-    """The compile notice for the engine's entry points (``magswim.engine.entry_points()``).
+    """The compile notice for what ``simulate`` compiles (``magswim.api.entry_points()``: the
+    pipeline and the engine's loop).
 
-    Skipped (``False``) for the scipy ``reference`` engine, and when this version of the
-    engine does not provide ``entry_points`` or it fails.
+    Skipped (``False``) for the scipy ``reference`` engine, and when the entry points cannot be
+    listed.
     """
     if engine == "reference":
         return False
     try:
-        import magswim.engine as engine_pkg
+        from magswim.api import entry_points
 
-        entry_points = getattr(engine_pkg, "entry_points", None)
-        if entry_points is None:
-            return False
         dispatchers = entry_points()
     except Exception:  # noqa: BLE001 - a broken import surfaces later, with its real error
         return False

@@ -236,12 +236,12 @@ def test_simulate_prints_the_compile_notice_only_when_compiling(tmp_path, exampl
 
 def test_compile_notice_skipped_without_entry_points_or_for_reference(monkeypatch):
     import magswim._jitcache as J
-    import magswim.engine as E
+    import magswim.api as A
 
     said = []
     monkeypatch.setattr(J, "needs_compile", lambda ds: True)
-    monkeypatch.delattr(E, "entry_points", raising=False)
+    monkeypatch.setattr(A, "entry_points", lambda: 1 / 0)  # the entry points cannot be listed
     assert J.engine_notice(said.append) is False and said == []
-    monkeypatch.setattr(E, "entry_points", lambda: [], raising=False)
+    monkeypatch.setattr(A, "entry_points", lambda: [])
     assert J.engine_notice(said.append, "reference") is False and said == []
     assert J.engine_notice(said.append, "fast") is True and len(said) == 1
