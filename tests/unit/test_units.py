@@ -1,8 +1,6 @@
 """Bounded parsing of values: a number with an optional unit, nothing evaluated, checked before
 the unit library sees it; rotational speeds as frequencies."""
 
-import time
-
 import pytest
 
 import magswim
@@ -40,11 +38,11 @@ def test_anything_else_is_refused_with_the_field_named(text, why):
 
 
 def test_long_values_are_refused_at_once_and_quoted_short():
+    """The length is checked before anything parses the value (how fast that is:
+    benchmarks/parsing.py)."""
     huge = "9" * 1_000_000
-    t = time.perf_counter()
     with pytest.raises(DesignError) as err:
         magswim.Design().with_changes({"flap.length": huge})
-    assert time.perf_counter() - t < 5.0  # a bound against a hang, not a speed claim
     msg = str(err.value)
     assert f"at most {MAX_VALUE_CHARS} characters" in msg and "1,000,000 characters" in msg
     assert len(msg) < 400 and msg.count("9") < QUOTE_CHARS + 5
