@@ -133,6 +133,20 @@ class Stats(IntEnum):
 N_STATS = len(Stats)
 
 
+class Rule(IntEnum):
+    """What the C_c rule reports (float array of :data:`N_RULE`, zeros on entry)."""
+
+    CC = 0  # the chosen C_c; the last one tried when none prevents penetration
+    SOLVES = 1  # runs
+    INACTIVE = 2  # 1: the floor c0 / 4^7 already passes (no damping needed)
+    SLOPE = 3  # b of D ~ C_c^-b, for the next design's warm start
+    NFEV = 4  # right-hand-side evaluations of all the runs
+    NSTEPS = 5  # steps of all the runs
+
+
+N_RULE = len(Rule)
+
+
 def settings(design, stepper: str | None = None) -> np.ndarray:
     """The settings row :class:`Q` of ``design`` (SI)."""
     d = design.derived
@@ -573,18 +587,19 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     measured from its top z0 + delta_c (a fail is D > delta_c + tolerance, i.e. more than the
     tolerance below z0): a damper stopping a mass m-bar arriving at speed v needs
     D ~ m-bar v / C_c, so D ~ C_c^-b, b near 1, is smooth (and monotone, but for very weak
-    rotors), and the secant in (log C_c, log D) lands within a grid step or two. Runs through the band give no depth: the
-    next C_c is 4x larger, or the damper estimate m-bar |v| / D* from the fastest approach.
+    rotors), and the secant in (log C_c, log D) lands within a grid step or two. Runs through
+    the band give no depth: the next C_c is 4x larger, or the damper estimate m-bar |v| / D*
+    from the fastest approach.
     ``guess`` > 0: start one grid step below it (a neighbouring design's threshold), else below
     the creep estimate F_a tau_m / D* (F_a the mean attraction on the resting flap: the damping
     that lets it creep in by D* in one flapping period), or at c0 when nothing attracts it;
     ``slope`` > 0: the b to use before two runs measure it (else DEFAULT_SLOPE). The start changes the
     number of runs, never the answer.
 
-    res (8, zeros): [C_c (the last one tried when none is found), its penetration below z0,
-    solves, inactive (1: the floor c0 / 4^7 already passes: no damping is needed), 1 (the
-    buffers hold the run at the chosen C_c: it is kept when a failing run comes after it), b,
-    right-hand-side evaluations and steps of all the runs].
+    res (:class:`Rule`, zeros): the chosen C_c (the last one tried when none is found), runs,
+    inactive (1: the floor c0 / 4^7 already passes: no damping is needed), b, and the
+    right-hand-side evaluations and steps of all the runs. On return the buffers hold the run at
+    the chosen C_c (it is kept when a failing run comes after it).
     Returns the status of the chosen run, or NO_DAMPING."""
     tol = p[m.P_PENTOL]
     band = p[m.P_BAND]
@@ -597,7 +612,6 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     big = 1 << 40
     kl = -big  # the largest grid index known to fail
     kh = big  # the smallest grid index known to pass
-    d_hi = 0.0
     st_hi = _OK
     solves = 0
     prev_x = 0.0
@@ -627,11 +641,11 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         # fails, only that is needed; if it passes, it runs to the end like any other
         st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, expect_fail and q[0] == q[0])
         solves += 1
-        res[6] += info[Info.NFEV]
-        res[7] += info[Info.NSTEPS]
+        res[Rule.NFEV] += info[Info.NFEV]
+        res[Rule.NSTEPS] += info[Info.NSTEPS]
         if st != _OK and st != _NOT_PERIODIC and st != _PENETRATED:
-            res[0] = c
-            res[2] = solves
+            res[Rule.CC] = c
+            res[Rule.SOLVES] = solves
             return st  # the integration itself failed
         last_k = k
         if depth != depth or depth > target_depth:  # NaN: stopped at its first penetration
@@ -639,7 +653,6 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         else:
             if k < kh:
                 kh = k
-                d_hi = depth
                 st_hi = st
                 # keep this run (the candidate answer) in case a failing run comes after it
                 n_ev = min(int(info[Info.N_EVENTS]), ev.shape[0])
@@ -669,12 +682,12 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         c_wall = 1.1 * p[m.P_MBAR] * abs(info[Info.ZDMIN_RUN]) / target_depth
         k_next, expect_fail = _aim(k, depth, target_depth, b, flat, kl, kh, k_floor, lr, c0, c_wall, big)
         if k_next > k_ceiling:
-            res[0] = c0 * math.exp(k_next * lr)
-            res[2] = solves
+            res[Rule.CC] = c0 * math.exp(k_next * lr)
+            res[Rule.SOLVES] = solves
             return _NO_DAMPING
     if kh >= big:
-        res[0] = c0 * math.exp(last_k * lr)
-        res[2] = solves
+        res[Rule.CC] = c0 * math.exp(last_k * lr)
+        res[Rule.SOLVES] = solves
         return _NO_DAMPING
     if last_k != kh:  # a failing run came last: put the chosen run back into the buffers
         ev[:sv_ev.shape[0]] = sv_ev
@@ -684,12 +697,10 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         y[:] = sv_y
         info[:] = sv_info
     c_hi = c0 * math.exp(max(kh, k_floor) * lr)
-    res[0] = c_hi
-    res[1] = max(0.0, d_hi - band)
-    res[2] = solves
-    res[3] = 1.0 if kh <= k_floor else 0.0
-    res[4] = 1.0
-    res[5] = b
+    res[Rule.CC] = c_hi
+    res[Rule.SOLVES] = solves
+    res[Rule.INACTIVE] = 1.0 if kh <= k_floor else 0.0
+    res[Rule.SLOPE] = b
     p[m.P_CC] = c_hi
     return st_hi
 
@@ -818,35 +829,31 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     rng = np.empty((maxp, 4))
     sc[SC.frequency_Hz] = q[Q.FREQUENCY]
     sc[SC.initial_phase_rad] = p[m.P_PHI0]
-    have_run = False
     st_run = _OK
     rule_nfev = 0.0
     rule_nsteps = 0.0
     if q[Q.AUTO] != 0.0:
-        res = np.zeros(8)
+        res = np.zeros(N_RULE)
         st = contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res)
-        stats[Stats.CC_SOLVES] = res[2]
-        stats[Stats.CC_LAST] = res[0]
+        stats[Stats.CC_SOLVES] = res[Rule.SOLVES]
+        stats[Stats.CC_LAST] = res[Rule.CC]
         # every run of the rule counts (the chosen one is counted with the run below)
-        rule_nfev = res[6] - info[Info.NFEV]
-        rule_nsteps = res[7] - info[Info.NSTEPS]
+        rule_nfev = res[Rule.NFEV] - info[Info.NFEV]
+        rule_nsteps = res[Rule.NSTEPS] - info[Info.NSTEPS]
         if st != _OK and st != _NOT_PERIODIC:  # no C_c prevents penetration, or a run failed
             sc[SC.contact_damping_Ns_per_m] = np.nan
             stats[Stats.STATUS] = st
             stats[Stats.N_EVENTS] = info[Info.N_EVENTS]
-            stats[Stats.NFEV] = res[6]
-            stats[Stats.NSTEPS] = res[7]
+            stats[Stats.NFEV] = res[Rule.NFEV]
+            stats[Stats.NSTEPS] = res[Rule.NSTEPS]
             return st
-        stats[Stats.CC_SLOPE] = res[5]
-        stats[Stats.CC_INACTIVE] = res[3]
-        have_run = res[4] != 0.0
+        stats[Stats.CC_SLOPE] = res[Rule.SLOPE]
+        stats[Stats.CC_INACTIVE] = res[Rule.INACTIVE]
         st_run = st
-        p[m.P_CC] = res[0]
+        p[m.P_CC] = res[Rule.CC]
+    else:  # a fixed C_c: the march, with shooting (the rule leaves its chosen run in the buffers)
+        st_run = steady(p, q, _off(q), q[Q.SHOOT] != 0.0, spp, ev, y, info, ring_s, ring_y, rng)
     sc[SC.contact_damping_Ns_per_m] = p[m.P_CC]
-    if not have_run:
-        # fixed C_c: march with shooting; the rule's choice: its march, run again
-        st_run = steady(p, q, _off(q), q[Q.SHOOT] != 0.0 and q[Q.AUTO] == 0.0, spp, ev, y, info, ring_s, ring_y,
-                        rng)
     n = int(info[Info.PERIODS])
     cycle = int(info[Info.CYCLE])
     n_ev = int(info[Info.N_EVENTS])
