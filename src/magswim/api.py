@@ -68,7 +68,6 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
         "nfev": int(s.stat(pl.Stats.NFEV)), "nsteps": int(s.stat(pl.Stats.NSTEPS)),
         "nevents": int(s.stat(pl.Stats.N_EVENTS)), "contact_rule_solves": int(s.stat(pl.Stats.CC_SOLVES)),
     }
-    solved = s.status in ("ok", "not_periodic") and s.solved
-    series = _Series(s.p, s.window_t, s.window_zzd) if solved else _Series(None, None, None)
+    series = _Series(s.p, s.window_t, s.window_zzd) if s.solved else _Series(None, None, None)
     solver["wall_time_s"] = time.perf_counter() - t_start
-    return SimulationResult(design, s.scalars, series, s.status, s.message, s.steady and solved, solver)
+    return SimulationResult(design, s.scalars, series, s.status, s.message, s.steady, solver)
