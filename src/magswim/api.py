@@ -63,7 +63,8 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
     eng = get_engine(design.solver.engine)
     s = pl.solve(design, eng)
     solver = {
-        "engine": eng.name, "method": eng.describe(design.solver.contact_stepper), "rtol": design.solver.rtol,
+        "engine": eng.name, "method": eng.describe("quasi_static" if pl.quasi_static(design) else design.solver.contact_stepper),
+        "regime": "quasi_static" if pl.quasi_static(design) else "dynamic", "rtol": design.solver.rtol,
         "steady_path": "shooting" if int(s.stat(pl.Stats.PATH)) == pl.PATH_SHOOTING else "march",
         "nfev": int(s.stat(pl.Stats.NFEV)), "nsteps": int(s.stat(pl.Stats.NSTEPS)),
         "nevents": int(s.stat(pl.Stats.N_EVENTS)), "contact_rule_solves": int(s.stat(pl.Stats.CC_SOLVES)),

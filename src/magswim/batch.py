@@ -84,7 +84,8 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
                     continue
                 results[i] = (scalars_from_row(SC_[k]), *describe(
                     int(st[pl.Stats.STATUS]), cycle=int(st[pl.Stats.CYCLE]), periods=int(st[pl.Stats.PERIODS]),
-                    max_periods=designs[i].solver.max_periods, damping=st[pl.Stats.CC_LAST]))
+                    max_periods=designs[i].solver.max_periods, damping=st[pl.Stats.CC_LAST],
+                    max_steps=designs[i].solver.max_steps, t=st[pl.Stats.T_END]))
             done[0] += b - a
             if progress:
                 progress(done[0])

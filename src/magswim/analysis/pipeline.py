@@ -43,7 +43,7 @@ from numba import prange
 
 from ..engine import get_engine
 from ..engine._common import state_scales
-from ..engine._loop import N_REC, STEPPERS, Rec, advance
+from ..engine._loop import N_REC, QUASI_STATIC, STEPPERS, Rec, advance
 from ..engine.status import Status, describe
 from ..physics import model as m
 from ..physics._jit import kernel, parallel_kernel
@@ -61,6 +61,7 @@ _PENETRATED = int(Status.PENETRATED)
 _STOPPED = int(Status.STOPPED)
 _NO_DAMPING = int(Status.NO_DAMPING)
 _TOO_MANY = int(Status.TOO_MANY_EVENTS)
+_BUDGET = int(Status.BUDGET)
 
 
 class Q(IntEnum):
@@ -85,6 +86,7 @@ class Q(IntEnum):
     SHOOT = 16  # 1: secant-Newton shooting (fixed C_c)
     STEPPER = 17  # engine._loop.STEPPERS
     PHASE_AUTO = 18  # 1: the initial phase from frozen.initial_phase
+    MAX_STEPS = 19  # solver.max_steps: the work budget of the whole solve (steps + located events)
 
 
 N_Q = len(Q)
@@ -105,6 +107,7 @@ class Info(IntEnum):
     PATH = 9
     T_END = 10
     ZDMIN_RUN = 11  # fastest motion towards the wall [m/s]
+    BUDGET = 12  # set by the caller: the most steps + events the run may take (<= 0: no limit)
 
 
 N_INFO = len(Info)
@@ -128,6 +131,7 @@ class Stats(IntEnum):
     CC_INACTIVE = 12  # 1: no C_c needed (the flap never penetrates)
     PENETRATION = 13  # deepest penetration of the chosen run [m]
     CC_LAST = 14  # the last C_c the rule tried (its message when no C_c prevents penetration)
+    T_END = 15  # time the last run reached [s]
 
 
 N_STATS = len(Stats)
@@ -142,6 +146,7 @@ class Rule(IntEnum):
     SLOPE = 3  # b of D ~ C_c^-b, for the next design's warm start
     NFEV = 4  # right-hand-side evaluations of all the runs
     NSTEPS = 5  # steps of all the runs
+    WORK = 6  # steps + located events of all the runs (the budget's measure)
 
 
 N_RULE = len(Rule)
@@ -171,9 +176,25 @@ def settings(design, stepper: str | None = None) -> np.ndarray:
     q[Q.SPP] = sol.samples_per_period
     q[Q.RTOL] = sol.rtol
     q[Q.SHOOT] = 1.0
-    q[Q.STEPPER] = STEPPERS[stepper or sol.contact_stepper]
+    q[Q.STEPPER] = QUASI_STATIC if (stepper == "quasi_static" or (stepper is None and quasi_static(design))) \
+        else STEPPERS[stepper or sol.contact_stepper]
     q[Q.PHASE_AUTO] = 1.0 if design.drive.initial_phase == "auto" else 0.0
+    q[Q.MAX_STEPS] = sol.max_steps
     return q
+
+
+#: ``solver.regime = "auto"`` solves a design as quasi-static when the lumped flap's natural
+#: frequency times the flapping period tau_m is at least this (its own oscillation 50 times faster
+#: than the drive: a non-stiff stepper would resolve it all along, the stiff one steps over it)
+QUASI_STATIC_RATIO = 50.0
+
+
+def quasi_static(design) -> bool:
+    """True when ``design`` is solved in the quasi-static regime (``solver.regime``)."""
+    regime = design.solver.regime
+    if regime == "auto":
+        return design.derived.natural_frequency * design.derived.tau_m >= QUASI_STATIC_RATIO
+    return regime == "quasi_static"
 
 
 def parameters(design) -> np.ndarray:
@@ -190,6 +211,20 @@ def _off(q):
     compiled function makes numba compile a specialisation for that literal value; the
     integrator is large (about 15 s to compile), so its flags are passed through this instead."""
     return q[0] != q[0]
+
+
+@kernel
+def _slow_velocity(p, z, t):
+    """dz/dt of the quasi-static balance F_m(z, t) = F_e(z) through (z, t): -G_t / G_z, with
+    G = F_m - F_e (central differences); 0 where the balance is not stable (G_z >= 0). The
+    quasi-static regime starts from it, so that the flap's own fast oscillation is not excited."""
+    dz = 1e-6 * max(p[m.P_RM], abs(z))
+    dt = 1e-6 / max(p[m.P_OMEGA], 1e-300)
+    gz = (m.magnetic(z + dz, t, p)[0] - m.magnetic(z - dz, t, p)[0]) / (2 * dz) - p[m.P_KB]
+    gt = (m.magnetic(z, t + dt, p)[0] - m.magnetic(z, t - dt, p)[0]) / (2 * dt)
+    if not gz < 0.0:
+        return 0.0
+    return -gt / gz
 
 
 @kernel
@@ -334,8 +369,11 @@ def steady(p, q, stop_pen, shoot, spp, ev, y_out, info, ring_s, ring_y, rng):
     tol = q[Q.STEADY_TOL]
     max_cycle = int(q[Q.MAX_CYCLE])
     stepper = int(q[Q.STEPPER])
+    budget = info[Info.BUDGET]
     y = np.zeros(n_st)
     y[0] = p[m.P_Z0]
+    if stepper == QUASI_STATIC:
+        y[1] = _slow_velocity(p, y[0], 0.0)
     contact, h = m.initial_mode(0.0, y, p)
     sz = np.empty(max_periods + 1)
     szd = np.empty(max_periods + 1)
@@ -369,6 +407,7 @@ def steady(p, q, stop_pen, shoot, spp, ev, y_out, info, ring_s, ring_y, rng):
     t_end = 0.0
     for n in range(1, max_periods + 1):
         evv = ev[min(n_ev, cap):]
+        rec[Rec.BUDGET] = budget - (nsteps + n_ev) if budget > 0 else 0.0
         if spp > 0:
             for i in range(spp):
                 stimes[i] = (n - 1) * tau + i * (tau / spp)
@@ -457,7 +496,7 @@ def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_t
     integrated here. Writes the window's sample times and (z, z') to win_t, win_s (length
     (cycle*average_cycles)*spp + 1), its start and end states to y_ends (2, N_STATE), the
     record of the extra integration to ``rec`` (:class:`Rec`; zeros when there is none) and
-    returns (status, zmin_win, zmax_win)."""
+    returns (status, zmin_win, zmax_win). rec[Rec.BUDGET] on entry: the extra integration's budget."""
     tau = q[Q.TAU_M]
     spp = int(q[Q.SPP])
     max_cycle = int(q[Q.MAX_CYCLE])
@@ -478,8 +517,10 @@ def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_t
     for k in range(n - cycle, n):
         zmin = min(zmin, rng[k, 0])
         zmax = max(zmax, rng[k, 1])
+    budget = rec[Rec.BUDGET]
     for i in range(rec.shape[0]):
         rec[i] = 0.0
+    rec[Rec.BUDGET] = budget
     st = _OK
     if extra > 0:
         rtol = q[Q.RTOL]
@@ -639,10 +680,16 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         c = c0 * math.exp(k * lr)
         # a run aimed just below the predicted threshold stops at its first penetration: if it
         # fails, only that is needed; if it passes, it runs to the end like any other
+        info[Info.BUDGET] = q[Q.MAX_STEPS] - res[Rule.WORK] if q[Q.MAX_STEPS] > 0 else 0.0
+        if q[Q.MAX_STEPS] > 0 and info[Info.BUDGET] <= 0:
+            res[Rule.CC] = c
+            res[Rule.SOLVES] = solves
+            return _BUDGET
         st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, expect_fail and q[0] == q[0])
         solves += 1
         res[Rule.NFEV] += info[Info.NFEV]
         res[Rule.NSTEPS] += info[Info.NSTEPS]
+        res[Rule.WORK] += info[Info.NSTEPS] + info[Info.N_EVENTS]
         if st != _OK and st != _NOT_PERIODIC and st != _PENETRATED:
             res[Rule.CC] = c
             res[Rule.SOLVES] = solves
@@ -846,12 +893,15 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
             stats[Stats.N_EVENTS] = info[Info.N_EVENTS]
             stats[Stats.NFEV] = res[Rule.NFEV]
             stats[Stats.NSTEPS] = res[Rule.NSTEPS]
+            stats[Stats.PERIODS] = info[Info.PERIODS]
+            stats[Stats.T_END] = info[Info.T_END]
             return st
         stats[Stats.CC_SLOPE] = res[Rule.SLOPE]
         stats[Stats.CC_INACTIVE] = res[Rule.INACTIVE]
         st_run = st
         p[m.P_CC] = res[Rule.CC]
     else:  # a fixed C_c: the march, with shooting (the rule leaves its chosen run in the buffers)
+        info[Info.BUDGET] = q[Q.MAX_STEPS]
         st_run = steady(p, q, _off(q), q[Q.SHOOT] != 0.0, spp, ev, y, info, ring_s, ring_y, rng)
     sc[SC.contact_damping_Ns_per_m] = p[m.P_CC]
     n = int(info[Info.PERIODS])
@@ -864,6 +914,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     stats[Stats.NSTEPS] = info[Info.NSTEPS] + rule_nsteps
     stats[Stats.N_EVENTS] = n_ev
     stats[Stats.PENETRATION] = max(0.0, p[m.P_Z0] - info[Info.ZMIN_RUN])
+    stats[Stats.T_END] = info[Info.T_END]
     if st_run != _OK and st_run != _NOT_PERIODIC:
         stats[Stats.STATUS] = st_run
         return st_run
@@ -876,6 +927,8 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     ye = y_ends if y_ends.shape[0] >= 2 else np.empty((2, m.N_STATE))
     cap = ev.shape[0]
     rec = np.empty(N_REC)
+    spent = stats[Stats.NSTEPS] + n_ev  # the rule's runs' events are not in n_ev: a slightly larger budget
+    rec[Rec.BUDGET] = max(q[Q.MAX_STEPS] - spent, 1.0) if q[Q.MAX_STEPS] > 0 else 0.0
     st_w, zmin_win, zmax_win = steady_window(p, q, n, cycle, int(info[Info.CONTACT]), int(info[Info.H]), y, ring_s,
                                               ring_y, rng, ev[min(n_ev, cap):], wt[:ns], ws[:ns], ye, rec)
     stats[Stats.NFEV] += rec[Rec.NFEV]
@@ -1051,7 +1104,8 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
             continue
         break
     status, message = describe(code, cycle=int(stats[Stats.CYCLE]), periods=int(stats[Stats.PERIODS]),
-                               max_periods=sol.max_periods, damping=stats[Stats.CC_LAST])
+                               max_periods=sol.max_periods, damping=stats[Stats.CC_LAST], max_steps=sol.max_steps,
+                               t=stats[Stats.T_END])
     p_run = p.copy()
     if not math.isnan(sc[SC.contact_damping_Ns_per_m]):
         p_run[m.P_CC] = sc[SC.contact_damping_Ns_per_m]

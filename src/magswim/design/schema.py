@@ -26,13 +26,13 @@ class Flap(Section):
     """One elastic PDMS flap, modelled as a clamped beam (Sec. III-A1)."""
 
     _name = "flap"
-    length: float = spec_field(0.020, unit="m", display="mm", lo=0.0, doc="active length l", source="paper Sec. III-A1, IV: 20 mm")
-    width: float = spec_field(0.010, unit="m", display="mm", lo=0.0, doc="width w", source="paper Sec. IV: 10 mm")
-    thickness: float = spec_field(0.0015, unit="m", display="mm", lo=0.0, doc="thickness t_h", source="paper Sec. IV: 1.5 mm")
-    youngs_modulus: float = spec_field(1.76e6, unit="Pa", display="MPa", lo=0.0, doc="Young's modulus E", source="paper Sec. IV: PDMS Sylgard 184, 1.76 MPa")
-    density: float = spec_field(1030.7, unit="kg/m^3", display="kg/m^3", lo=0.0, doc="density rho", source="derived from the paper's tau_p = l/sqrt(E/rho) = 4.84e-4 s")
-    magnet_position: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="magnet abscissa lambda (clamp to flap-magnet centre); default l - a/2", source="assumption: magnet embedded at the free end")
-    beam_mass: float | None = spec_field(None, unit="kg", display="g", lo=0.0, optional=True, doc="beam mass m_b; default rho w t_h l", source="assumption: mass of the active length")
+    length: float = spec_field(0.020, unit="m", display="mm", lo=0.0001, lo_open=False, hi=0.5, doc="active length l", source="paper Sec. III-A1, IV: 20 mm")
+    width: float = spec_field(0.010, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, doc="width w", source="paper Sec. IV: 10 mm")
+    thickness: float = spec_field(0.0015, unit="m", display="mm", lo=1e-06, lo_open=False, hi=0.1, doc="thickness t_h", source="paper Sec. IV: 1.5 mm")
+    youngs_modulus: float = spec_field(1.76e6, unit="Pa", display="MPa", lo=1000.0, lo_open=False, hi=1000000000000.0, doc="Young's modulus E", source="paper Sec. IV: PDMS Sylgard 184, 1.76 MPa")
+    density: float = spec_field(1030.7, unit="kg/m^3", display="kg/m^3", lo=10.0, lo_open=False, hi=30000.0, doc="density rho", source="derived from the paper's tau_p = l/sqrt(E/rho) = 4.84e-4 s")
+    magnet_position: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-06, lo_open=False, hi=0.5, doc="magnet abscissa lambda (clamp to flap-magnet centre); default l - a/2", source="assumption: magnet embedded at the free end")
+    beam_mass: float | None = spec_field(None, unit="kg", display="g", optional=True, lo=1e-12, lo_open=False, hi=10.0, doc="beam mass m_b; default rho w t_h l", source="assumption: mass of the active length")
 
 
 @dataclass(frozen=True)
@@ -40,13 +40,13 @@ class Magnets(Section):
     """The identical permanent magnets (rotor and flap), in the dipole approximation."""
 
     _name = "magnets"
-    dipole_moment: float = spec_field(9.11e-3, unit="A*m^2", display="A*m^2", lo=0.0, doc="dipole intensity m~ of a rotor magnet", source="paper Sec. III-B1: fit of eq. (11), 9.11e-3 A m^2")
-    flap_dipole_moment: float | None = spec_field(None, unit="A*m^2", display="A*m^2", lo=0.0, optional=True, doc="dipole intensity of the flap magnet; default the same as the rotor's", source="paper: identical magnets")
-    mass: float = spec_field(0.12e-3, unit="kg", display="g", lo=0.0, doc="mass m_m of the flap magnet", source="paper Sec. IV: 0.12 g")
-    length: float = spec_field(3.18e-3, unit="m", display="mm", lo=0.0, doc="side a along the flap (x) and along the rotor's tangent", source="paper Sec. IV: 3.18 mm")
-    width: float = spec_field(3.18e-3, unit="m", display="mm", lo=0.0, doc="side across the flap (y)", source="paper Sec. IV: 3.18 mm")
-    thickness: float = spec_field(1.59e-3, unit="m", display="mm", lo=0.0, doc="side along the magnetisation", source="paper Sec. IV: 1.59 mm (axis: assumption, through the thickness)")
-    remanence: float = spec_field(1.32, unit="T", display="T", lo=0.0, doc="remanence B_r (for finite-size magnet models)", source="paper Sec. IV: N42, 1.32 T")
+    dipole_moment: float = spec_field(9.11e-3, unit="A*m^2", display="A*m^2", lo=1e-09, lo_open=False, hi=100.0, doc="dipole intensity m~ of a rotor magnet", source="paper Sec. III-B1: fit of eq. (11), 9.11e-3 A m^2")
+    flap_dipole_moment: float | None = spec_field(None, unit="A*m^2", display="A*m^2", optional=True, lo=1e-09, lo_open=False, hi=100.0, doc="dipole intensity of the flap magnet; default the same as the rotor's", source="paper: identical magnets")
+    mass: float = spec_field(0.12e-3, unit="kg", display="g", lo=1e-09, lo_open=False, hi=10.0, doc="mass m_m of the flap magnet", source="paper Sec. IV: 0.12 g")
+    length: float = spec_field(3.18e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, doc="side a along the flap (x) and along the rotor's tangent", source="paper Sec. IV: 3.18 mm")
+    width: float = spec_field(3.18e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, doc="side across the flap (y)", source="paper Sec. IV: 3.18 mm")
+    thickness: float = spec_field(1.59e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, doc="side along the magnetisation", source="paper Sec. IV: 1.59 mm (axis: assumption, through the thickness)")
+    remanence: float = spec_field(1.32, unit="T", display="T", lo=0.01, lo_open=False, hi=2.0, doc="remanence B_r (for finite-size magnet models)", source="paper Sec. IV: N42, 1.32 T")
     model: str = spec_field("dipole", kind="choice", choices=_effects.options("magnets.model"), doc="magnet interaction law (physics/effects.py): 'dipole' = point dipoles with the fitted moment, eqs. (3), (4), (10)", source="paper Sec. III-A2: point dipoles")
     orientation: Any = spec_field("repulsive", kind="orientation", doc="'repulsive' (rotor dipoles radially outward, flap dipole -e_z), 'attractive' (rotor dipoles inward), or one sign per rotor magnet", source="paper Sec. III-A2: repulsive")
 
@@ -57,10 +57,10 @@ class Rotor(Section):
 
     _name = "rotor"
     n_magnets: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, doc="number of rotor magnets N_m, equally spaced", source="paper Sec. IV: 4")
-    diameter: float = spec_field(8.5e-3, unit="m", display="mm", lo=0.0, doc="rotor diameter D", source="paper Sec. IV: 8.5 mm")
-    thickness: float = spec_field(4e-3, unit="m", display="mm", lo=0.0, doc="rotor thickness", source="paper Sec. IV: 4 mm")
-    magnet_radius: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="radius r_m of the rotor-magnet centres; default D/2 + h/2", source="assumption: magnets on the rotor's outer faces")
-    closest_distance: float = spec_field(3.2e-3, unit="m", display="mm", lo=0.0, doc="closest centre-to-centre distance delta* (sets the rest position z0 = r_m + delta*)", source="paper Sec. IV: 3.2 mm")
+    diameter: float = spec_field(8.5e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=0.5, doc="rotor diameter D", source="paper Sec. IV: 8.5 mm")
+    thickness: float = spec_field(4e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, doc="rotor thickness", source="paper Sec. IV: 4 mm")
+    magnet_radius: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-05, lo_open=False, hi=0.5, doc="radius r_m of the rotor-magnet centres; default D/2 + h/2", source="assumption: magnets on the rotor's outer faces")
+    closest_distance: float = spec_field(3.2e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, doc="closest centre-to-centre distance delta* (sets the rest position z0 = r_m + delta*)", source="paper Sec. IV: 3.2 mm")
 
 
 @dataclass(frozen=True)
@@ -68,12 +68,12 @@ class Fluid(Section):
     """The surrounding fluid and the empirical drag of eq. (7)."""
 
     _name = "fluid"
-    density: float = spec_field(1000.0, unit="kg/m^3", display="kg/m^3", lo=0.0, doc="fluid density rho_f", source="paper: water")
-    kinematic_viscosity: float = spec_field(1e-6, unit="m^2/s", display="m^2/s", lo=0.0, doc="kinematic viscosity nu", source="paper Sec. III-A4: water")
-    drag_coefficient: float = spec_field(0.3, unit="", lo=0.0, lo_open=False, doc="flap drag coefficient C_d of eq. (7)", source="paper Sec. III-B3: calibrated, 0.3")
-    reference_stroke: float = spec_field(5e-3, unit="m", display="mm", lo=0.0, doc="stroke s_ref of the Reynolds estimate", source="paper Sec. III-A4: 5e-3 m")
+    density: float = spec_field(1000.0, unit="kg/m^3", display="kg/m^3", lo=0.01, lo_open=False, hi=20000.0, doc="fluid density rho_f", source="paper: water")
+    kinematic_viscosity: float = spec_field(1e-6, unit="m^2/s", display="m^2/s", lo=1e-08, lo_open=False, hi=1.0, doc="kinematic viscosity nu", source="paper Sec. III-A4: water")
+    drag_coefficient: float = spec_field(0.3, unit="", lo=0.0, lo_open=False, hi=100.0, doc="flap drag coefficient C_d of eq. (7)", source="paper Sec. III-B3: calibrated, 0.3")
+    reference_stroke: float = spec_field(5e-3, unit="m", display="mm", lo=1e-06, lo_open=False, hi=1.0, doc="stroke s_ref of the Reynolds estimate", source="paper Sec. III-A4: 5e-3 m")
     model: str = spec_field("quadratic", kind="choice", choices=_effects.options("fluid.model"), doc="fluid force law (physics/effects.py): 'quadratic' = eq. (7)", source="paper eq. (7)")
-    added_mass_coefficient: float = spec_field(0.0, unit="", lo=0.0, lo_open=False, doc="added mass of water, as a multiple of rho_f pi w^2/4 per unit length (beyond the paper; 0 = off)", source="assumption: off, as in the paper")
+    added_mass_coefficient: float = spec_field(0.0, unit="", lo=0.0, lo_open=False, hi=10.0, doc="added mass of water, as a multiple of rho_f pi w^2/4 per unit length (beyond the paper; 0 = off)", source="assumption: off, as in the paper")
 
 
 @dataclass(frozen=True)
@@ -81,11 +81,11 @@ class Body(Section):
     """The robot's shell."""
 
     _name = "body"
-    length: float = spec_field(35e-3, unit="m", display="mm", lo=0.0, doc="body length", source="paper Sec. IV: 35 mm")
-    width: float = spec_field(15e-3, unit="m", display="mm", lo=0.0, doc="body width (square section)", source="paper Sec. IV: 15 mm")
-    cross_section_diameter: float = spec_field(15e-3, unit="m", display="mm", lo=0.0, doc="characteristic cross-section diameter d_cs", source="assumption: the body width")
+    length: float = spec_field(35e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=2.0, doc="body length", source="paper Sec. IV: 35 mm")
+    width: float = spec_field(15e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=1.0, doc="body width (square section)", source="paper Sec. IV: 15 mm")
+    cross_section_diameter: float = spec_field(15e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=1.0, doc="characteristic cross-section diameter d_cs", source="assumption: the body width")
     n_flaps: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, doc="number of flaps, equally spaced around the body", source="paper Sec. IV: 4")
-    drag_coefficient: float | None = spec_field(None, unit="", lo=0.0, optional=True, doc="body drag coefficient (for swimming-speed predictions; not in the paper's model)", source="not given: calibrate it")
+    drag_coefficient: float | None = spec_field(None, unit="", optional=True, lo=0.0, lo_open=True, hi=100.0, doc="body drag coefficient (for swimming-speed predictions; not in the paper's model)", source="not given: calibrate it")
 
 
 @dataclass(frozen=True)
@@ -93,13 +93,13 @@ class Drive(Section):
     """Motor, spindle speed and battery."""
 
     _name = "drive"
-    frequency: float = spec_field(4.0, unit="Hz", display="Hz", lo=0.0, hi=1000.0, doc="spindle frequency f", source="paper Fig. 6: 4 Hz")
+    frequency: float = spec_field(4.0, unit="Hz", display="Hz", lo=0.01, lo_open=False, hi=1000.0, doc="spindle frequency f", source="paper Fig. 6: 4 Hz")
     initial_phase: Any = spec_field("auto", kind="quantity_or_auto", unit="rad", display="deg", lo=-2 * math.pi, lo_open=False, hi=2 * math.pi, doc="rotor angle of the nearest approaching magnet at t = 0; 'auto' = where F_m(z0) turns from attraction to repulsion", source="assumption")
-    max_frequency: float = spec_field(9.0, unit="Hz", display="Hz", lo=0.0, doc="motor maximum spindle frequency", source="paper Sec. V-A: 9 Hz")
-    stall_torque: float = spec_field(1.5e-3, unit="N*m", display="mN*m", lo=0.0, doc="motor stall torque", source="paper Sec. IV: Namiki SBL04-0829PG04-79, 1.5 mN m")
-    battery_voltage: float = spec_field(3.7, unit="V", display="V", lo=0.0, doc="battery voltage", source="paper Sec. IV: LiPo 3.7 V")
-    battery_capacity: float = spec_field(108.0, unit="C", display="mA*h", lo=0.0, doc="battery capacity", source="paper Sec. IV: 30 mAh")
-    battery_mass: float = spec_field(0.96e-3, unit="kg", display="g", lo=0.0, doc="battery mass", source="paper Sec. IV: 0.96 g")
+    max_frequency: float = spec_field(9.0, unit="Hz", display="Hz", lo=0.01, lo_open=False, hi=10000.0, doc="motor maximum spindle frequency", source="paper Sec. V-A: 9 Hz")
+    stall_torque: float = spec_field(1.5e-3, unit="N*m", display="mN*m", lo=1e-09, lo_open=False, hi=100.0, doc="motor stall torque", source="paper Sec. IV: Namiki SBL04-0829PG04-79, 1.5 mN m")
+    battery_voltage: float = spec_field(3.7, unit="V", display="V", lo=0.01, lo_open=False, hi=1000.0, doc="battery voltage", source="paper Sec. IV: LiPo 3.7 V")
+    battery_capacity: float = spec_field(108.0, unit="C", display="mA*h", lo=0.001, lo_open=False, hi=10000000.0, doc="battery capacity", source="paper Sec. IV: 30 mAh")
+    battery_mass: float = spec_field(0.96e-3, unit="kg", display="g", lo=1e-06, lo_open=False, hi=100.0, doc="battery mass", source="paper Sec. IV: 0.96 g")
 
 
 @dataclass(frozen=True)
@@ -108,11 +108,11 @@ class Contact(Section):
 
     _name = "contact"
     law: str = spec_field("damper", kind="choice", choices=_effects.options("contact.law"), doc="wall contact law (physics/effects.py): 'damper' = the one-sided damper of eq. (8)", source="paper eq. (8)")
-    band: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="contact band delta_c; default t_h/10", source="assumption: 'small with respect to t_h'")
-    damping: Any = spec_field("auto", kind="quantity_or_auto", unit="N*s/m", display="N*s/m", lo=0.0, doc="contact damping C_c; 'auto' = the paper's rule (smallest C_c leaving no penetration beyond the tolerance)", source="paper Sec. III-A6 rule")
-    penetration_tolerance: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="penetration below z0 the rule accepts; default delta_c/10", source="assumption")
+    band: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-09, lo_open=False, hi=0.1, doc="contact band delta_c; default t_h/10", source="assumption: 'small with respect to t_h'")
+    damping: Any = spec_field("auto", kind="quantity_or_auto", unit="N*s/m", display="N*s/m", lo=0.0, lo_open=True, hi=1000000.0, doc="contact damping C_c; 'auto' = the paper's rule (smallest C_c leaving no penetration beyond the tolerance)", source="paper Sec. III-A6 rule")
+    penetration_tolerance: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-12, lo_open=False, hi=0.1, doc="penetration below z0 the rule accepts; default delta_c/10", source="assumption")
     damping_precision: float = spec_field(0.01, unit="", lo=1e-6, lo_open=False, hi=1.0, hi_open=True, doc="relative precision of the C_c search (the step of its grid; at least 1e-6: a finer step is below what the penetration can resolve)", source="assumption: 1%")
-    beat_threshold: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="height above z0 the flap must rise between two counted beats; default 2 delta_c", source="assumption: 'after returning from the maximum-bending configuration'")
+    beat_threshold: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-12, lo_open=False, hi=1.0, doc="height above z0 the flap must rise between two counted beats; default 2 delta_c", source="assumption: 'after returning from the maximum-bending configuration'")
 
 
 @dataclass(frozen=True)
@@ -121,7 +121,7 @@ class Thrust(Section):
 
     _name = "thrust"
     sign: str = spec_field("printed", kind="choice", choices=("printed", "lighthill"), doc="'printed': eq. (9) as printed (+1/2 v_n^2 cos); 'lighthill': Lighthill's minus sign", source="paper eq. (9)")
-    virtual_thickness: float | None = spec_field(None, unit="m", display="mm", lo=0.0, optional=True, doc="virtual thickness t_v; default (t_h + d_cs)/2", source="paper Sec. III-A7")
+    virtual_thickness: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-06, lo_open=False, hi=1.0, doc="virtual thickness t_v; default (t_h + d_cs)/2", source="paper Sec. III-A7")
 
 
 @dataclass(frozen=True)
@@ -131,12 +131,20 @@ class Solver(Section):
     _name = "solver"
     engine: str = spec_field("fast", kind="choice", choices=("fast", "reference"), doc="integration engine: 'fast' (compiled Dormand-Prince 5(4) with scipy's error control and event location, a stiff stepper while the flap rests on the wall, shooting for the steady state) or 'reference' (scipy solve_ivp RK45)", source="paper: Dormand-Prince RK45")
     contact_stepper: str = spec_field("radau", kind="choice", choices=("radau", "dopri5"), doc="fast engine, resting part of each wall contact (after the impact transient): 'radau' (Radau IIA order 5, stable at any C_c) or 'dopri5' (Dormand-Prince throughout: scipy's RK45 step for step)", source="assumption")
-    rtol: float = spec_field(1e-8, unit="", lo=0.0, hi=0.1, doc="relative tolerance", source="assumption")
-    steady_tolerance: float = spec_field(1e-6, unit="", lo=0.0, hi=0.5, doc="periodic steady state: state after a cycle repeats to this fraction of its range", source="assumption")
+    rtol: float = spec_field(1e-8, unit="", lo=1e-12, lo_open=False, hi=0.1, doc="relative tolerance", source="assumption")
+    steady_tolerance: float = spec_field(1e-6, unit="", lo=1e-12, lo_open=False, hi=0.5, doc="periodic steady state: state after a cycle repeats to this fraction of its range", source="assumption")
     max_periods: int = spec_field(400, kind="int", lo=2, lo_open=False, hi=100000, doc="most flapping periods tau_m integrated while looking for the steady state", source="assumption")
     max_cycle: int = spec_field(8, kind="int", lo=1, lo_open=False, hi=64, doc="longest steady cycle looked for, in periods tau_m (period doubling at high f)", source="assumption")
     average_cycles: int = spec_field(1, kind="int", lo=1, lo_open=False, hi=1000, doc="steady cycles averaged over", source="paper Sec. III-C2: the last periods")
-    samples_per_period: int = spec_field(400, kind="int", lo=8, lo_open=False, hi=1_000_000, doc="time-series samples per period tau_m", source="assumption")
+    samples_per_period: int = spec_field(400, kind="int", lo=8, lo_open=False, hi=100_000, doc="time-series samples per period tau_m", source="assumption")
+    max_steps: int = spec_field(3_000_000, kind="int", lo=1000, lo_open=False, hi=1_000_000_000, doc="work budget of one solve: the most integration steps plus located events over all its runs (the C_c search included); a solve that needs more ends with status 'budget'", source="assumption: a few seconds of work")
+    regime: str = spec_field("auto", kind="choice", choices=("auto", "dynamic", "quasi_static"), doc="'dynamic': the steppers above; 'quasi_static': Radau IIA throughout, from the quasi-static balance (for a flap whose own oscillation is far faster than the drive); 'auto': quasi_static when natural frequency x tau_m >= 50", source="assumption")
+
+    def _check(self) -> None:
+        if self.average_cycles * self.samples_per_period > 10_000_000:
+            raise DesignError("solver.samples_per_period", self.samples_per_period,
+                              f"<= {10_000_000 // self.average_cycles} with solver.average_cycles = {self.average_cycles} "
+                              "(at most 10,000,000 samples in the averaging window)")
 
     @property
     def stiff_contact(self) -> bool:
@@ -231,9 +239,22 @@ class Design:
         if f.magnet_position is None and m.length >= 2 * f.length:
             raise DesignError("magnets.length", m.length, f"< 2 x flap.length = {2 * f.length:g} m (the default "
                               "magnet_position l - a/2 must be positive)")
+        if f.thickness > f.length:
+            raise DesignError("flap.thickness", f.thickness, f"<= flap.length = {f.length:g} m (the lumped model is a "
+                              "clamped beam: a flap thicker than it is long is not one)")
+        if m.length > f.length * (1 + 1e-12):
+            raise DesignError("magnets.length", m.length, f"<= flap.length = {f.length:g} m (the magnet must sit on the flap)")
         lam = self.derived.magnet_position
-        if lam > f.length:
-            raise DesignError("flap.magnet_position", lam, f"<= flap.length = {f.length:g} m (the magnet must sit on the flap)")
+        half = m.length / 2
+        if lam > f.length - half + 1e-12 * f.length or lam < half - 1e-12 * f.length:
+            raise DesignError("flap.magnet_position", lam, f"between magnets.length/2 = {half:g} m and flap.length - "
+                              f"magnets.length/2 = {f.length - half:g} m (the whole magnet must sit on the flap, "
+                              "between the clamp and the tip)")
+        b = self.body
+        if b.n_flaps * f.width > 4 * b.width * (1 + 1e-12):
+            raise DesignError("body.n_flaps", b.n_flaps, f"<= {int(4 * b.width / f.width)}: {b.n_flaps} flaps of "
+                              f"flap.width = {f.width:g} m do not fit side by side around a body of body.width = "
+                              f"{b.width:g} m (perimeter {4 * b.width:g} m)")
         if r.closest_distance < m.thickness:
             raise DesignError(
                 "rotor.closest_distance", r.closest_distance,

@@ -41,6 +41,9 @@ from .status import Status
 #: the steppers, by the name ``solver.contact_stepper`` takes
 DOPRI5 = 0
 RADAU = 1
+#: Radau IIA in every mode: the quasi-static regime (``solver.regime``), where the flap's own
+#: oscillation is far faster than the drive and a non-stiff stepper would follow it all along
+QUASI_STATIC = 2
 STEPPERS = {"dopri5": DOPRI5, "radau": RADAU}
 
 #: a Dormand-Prince step accepted in contact with h C_c / m-bar above this is at its stability
@@ -52,6 +55,7 @@ _ST_OK = int(Status.OK)
 _ST_PENETRATED = int(Status.PENETRATED)
 _ST_FAILED = int(Status.STEP_FAILED)
 _ST_TOO_MANY = int(Status.TOO_MANY_EVENTS)
+_ST_BUDGET = int(Status.BUDGET)
 
 
 class Rec(IntEnum):
@@ -73,6 +77,7 @@ class Rec(IntEnum):
     RADAU_STEPS = 13
     RADAU_NFEV = 14
     RADAU_FALLBACKS = 15  # Radau steps discarded for an event that could not be located on them
+    BUDGET = 16  # read on entry: the most steps + events this run may take (<= 0: no limit)
 
 
 N_REC = len(Rec)
@@ -168,6 +173,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     event in the new mode; ``stepper`` is a value of :data:`STEPPERS` (see the module's
     docstring for the contract). Returns the status code."""
     n = m.N_STATE
+    budget = rec[Rec.BUDGET]
     y = y_in.copy()
     y_new = np.empty(n)
     f = np.empty(n)
@@ -189,6 +195,11 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     roots = np.empty(8)
     act = np.zeros(8, np.int64)
     guarded = np.zeros(8, np.bool_)  # g[k] at the segment start is the guarded value
+    nt_t = np.empty(8)  # record-only events inside a Radau step: time, kind, z, z'
+    nt_k = np.zeros(8, np.int64)
+    nt_z = np.empty(8)
+    nt_zd = np.empty(8)
+    nt_order = np.zeros(8, np.int64)
     n_ev = 0
     ns = sample_t.shape[0]
     isamp = 0
@@ -234,9 +245,12 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 guarded[k] = True
             else:
                 guarded[k] = False
-        may_radau = stepper == RADAU and contact != 0 and cdamp > 0.0
+        may_radau = (stepper == RADAU and contact != 0 and cdamp > 0.0) or stepper == QUASI_STATIC
         radau = False
         _radau.start_segment(rs)
+        if stepper == QUASI_STATIC:
+            radau = True
+            _radau.begin(t, y, f, p, contact, h, atol, rtol, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, work, cnt)
         seg_steps = 0
         h_prev = 0.0  # size of the step before the current one
         h_last = 0.0
@@ -293,23 +307,29 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             if step_radau:
                 n_radau_fev += cnt[Count.NFEV] - nf_before
             r_event = -1
+            n_nt = 0
             if step_radau and na > 0:
-                # an event inside a Radau step: its root on the step's quintic Hermite, then the
-                # step is taken again to end exactly there (order 5 at the event)
-                all_term = True
+                # events inside a Radau step: their roots on the step's quintic Hermite; the first
+                # terminal one ends the step, which is taken again to end exactly there (order 5 at
+                # the event); the record-only ones before it are kept with their (z, z')
+                t_e = np.inf
                 for a in range(na):
-                    if not terms[act[a]]:
-                        all_term = False
-                located = False
-                if all_term:
-                    t_e = t_new
-                    for a in range(na):
-                        fa = g[act[a]] if guarded[act[a]] else np.nan
-                        r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, step_radau, f, y_new, f_new, fa)
-                        if a == 0 or r < t_e:
+                    fa = g[act[a]] if guarded[act[a]] else np.nan
+                    r = _brentq_event(kinds[act[a]], t, t_new, t, hh, y, Q, p, buf, step_radau, f, y_new, f_new, fa)
+                    if terms[act[a]]:
+                        if r < t_e:
                             t_e = r
                             r_event = kinds[act[a]]
                             r_dir = dirs[act[a]]
+                    else:
+                        _radau.hermite(r, t, hh, y, f, y_new, f_new, buf)
+                        nt_t[n_nt] = r
+                        nt_k[n_nt] = kinds[act[a]]
+                        nt_z[n_nt] = buf[0]
+                        nt_zd[n_nt] = buf[1]
+                        n_nt += 1
+                located = r_event < 0
+                if not located:
                     h_e = t_e - t
                     if h_e > 0.0:
                         nf_before = cnt[Count.NFEV]
@@ -325,12 +345,15 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     # locate the event as the reference does
                     radau = False
                     may_radau = False
-                    h_abs = min(h_abs, SWITCH_HC / cdamp)
+                    h_abs = min(h_abs, SWITCH_HC / cdamp) if cdamp > 0.0 else h_abs
+                    r_event = -1
                     n_fallback += 1
                     continue
                 na = 0
             nsteps += 1
             seg_steps += 1
+            if budget > 0 and nsteps + n_ev >= budget:
+                status = _ST_BUDGET
             if contact:
                 csteps += 1
             h_prev = h_last
@@ -364,6 +387,20 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     term_kind = kinds[i_term]
                     term_dir = dirs[i_term]
                     t_end = t_term
+            if n_nt > 0:
+                # the record-only events of a Radau step (before its terminal one), in time order
+                for a in range(n_nt):
+                    b = 0
+                    for c in range(n_nt):
+                        if nt_t[c] < nt_t[a] or (nt_t[c] == nt_t[a] and c < a):
+                            b += 1
+                    nt_order[b] = a
+                for b in range(n_nt):
+                    a = nt_order[b]
+                    if nt_t[a] <= t:
+                        n_ev = _record_event(ev, n_ev, nt_t[a], nt_k[a], nt_z[a], nt_zd[a])
+                        zmin = min(zmin, nt_z[a])
+                        zmax = max(zmax, nt_z[a])
             if r_event >= 0:
                 n_ev = _record_event(ev, n_ev, t, r_event, y[0], y[1])
                 terminated = True
@@ -386,6 +423,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
             zdmax = max(zdmax, y[1])
             if terminated:
                 t = t_end
+                break
+            if status != _ST_OK:
                 break
             for k in range(nw):
                 g[k] = g_new[k]

@@ -44,14 +44,27 @@ def _event_functions(p, watched, t_start, ended, ended_dir):
     return funcs
 
 
+class _BudgetSpent(Exception):
+    pass
+
+
 def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out, rec,
             stepper=0):
-    """Integrate from t0 to t1 [s] in mode (contact, h) with ``solve_ivp(method="RK45")``
-    (``stepper`` is accepted for the contract and ignored). Returns the status code."""
+    """Integrate from t0 to t1 [s] in mode (contact, h) with ``solve_ivp(method="RK45")``, or
+    ``method="Radau"`` in the quasi-static regime (``stepper`` ``_loop.QUASI_STATIC``; the other
+    steppers are the compiled engine's own and ignored here). Returns the status code.
+    rec[Rec.BUDGET] on entry: the most steps + events (the right-hand-side evaluations are
+    bounded by 12 per step of it)."""
     out = np.empty(m.N_STATE)
     mode = [int(contact), int(h)]
+    method = "Radau" if int(stepper) == _loop.QUASI_STATIC else "RK45"
+    budget = float(rec[Rec.BUDGET])
+    calls = [0]
 
     def f(t, yy):
+        calls[0] += 1
+        if budget > 0 and calls[0] > 12 * budget:
+            raise _BudgetSpent
         m.rhs(t, yy, p, mode[0], mode[1], out)
         return out.copy()
 
@@ -78,10 +91,16 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
         if t >= t1:
             break
         watched = m.active_events(mode[0], mode[1], stop_on_penetration)
-        sol = solve_ivp(f, (t, t1), y, method="RK45", rtol=rtol, atol=atol, events=_event_functions(p, watched, t, ended, ended_dir),
-                        dense_output=True, first_step=first_step)
+        try:
+            sol = solve_ivp(f, (t, t1), y, method=method, rtol=rtol, atol=atol,
+                            events=_event_functions(p, watched, t, ended, ended_dir), dense_output=True, first_step=first_step)
+        except _BudgetSpent:
+            status = Status.BUDGET
+            break
         nfev += sol.nfev
         nsteps += len(sol.t) - 1
+        if budget > 0 and nsteps + n_ev >= budget:
+            status = Status.BUDGET
         if sol.status == -1:
             status = Status.STEP_FAILED
             break
@@ -122,6 +141,8 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                 first_step = max(min((sol.t[-2] - sol.t[-3]), (t1 - t)), 1e-14 * max(abs(t), 1.0))
             if t1 - t <= 1e-15 * max(abs(t1), 1.0):
                 t = t1
+        if status != Status.OK:
+            break
     else:
         status = Status.TOO_MANY_EVENTS
     if n_ev > cap and status == Status.OK:

@@ -19,6 +19,7 @@ class Status(IntEnum):
     STEP_FAILED = 4  # required step size below the spacing of floating-point numbers
     TOO_MANY_EVENTS = 5  # too many mode switches in one interval, or the event buffer is full
     NO_DAMPING = 6  # the C_c rule found no damping that prevents penetration
+    BUDGET = 7  # the work budget solver.max_steps (steps + located events) is spent
 
 
 #: the result's ``status`` for each code
@@ -30,6 +31,7 @@ NAMES = {
     Status.STEP_FAILED: "failed",
     Status.TOO_MANY_EVENTS: "failed",
     Status.NO_DAMPING: "failed",
+    Status.BUDGET: "budget",
 }
 
 #: the result's ``message`` for each code
@@ -42,12 +44,16 @@ MESSAGES = {
     Status.TOO_MANY_EVENTS: "integration failed: too many mode switches in one run (event buffer full)",
     Status.NO_DAMPING: ("contact.damping: no C_c up to {damping:g} N s/m prevents penetration; "
                         "set contact.damping to a number, or check rotor.closest_distance and the magnets"),
+    Status.BUDGET: ("work budget spent: solver.max_steps = {max_steps} steps and events used up after {periods} "
+                    "period(s) at t = {t:.6g} s; the flap's motion is finer than the budget allows: raise solver.max_steps, "
+                    "or loosen solver.rtol or solver.steady_tolerance"),
 }
 
 
 def describe(code: int, **fields) -> tuple[str, str]:
     """(status, message) for ``code`` with the message's fields filled in."""
     code = Status(int(code))
-    defaults = {"cycle": 0, "periods": 0, "max_periods": "?", "damping": float("nan")}
+    defaults = {"cycle": 0, "periods": 0, "max_periods": "?", "damping": float("nan"), "max_steps": "?",
+                "t": float("nan")}
     defaults.update(fields)
     return NAMES[code], MESSAGES[code].format(**defaults)
