@@ -31,7 +31,7 @@ class SimulationResult:
         self.design = design
         self.scalars = scalars
         self._timeseries = timeseries
-        self.status = status  # "ok", "not_periodic", "penetrated", "stopped", "failed"
+        self.status = status  # "ok", "not_periodic", "penetrated", "stopped", "failed", "budget"
         self.message = message
         self.steady_state_reached = steady_state_reached
         self.solver = solver if solver is not None else {}

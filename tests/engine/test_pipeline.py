@@ -103,7 +103,7 @@ def test_no_damping_is_a_clear_failure(prototype):
     d = prototype.with_changes({"contact.penetration_tolerance": "1e-12 m", "contact.band": "1e-9 m"}) \
         if "contact.band" in SCALARS else None
     if d is None:
-        d = prototype.with_changes({"contact.penetration_tolerance": "1e-15 m"})
+        d = prototype.with_changes({"contact.penetration_tolerance": "1e-12 m"})
     r = magswim.simulate(d)
     assert r.status in ("ok", "failed")
     if r.status == "failed":
@@ -137,7 +137,7 @@ def test_layouts_and_tables_are_complete():
     for code in Status:
         assert code in NAMES and code in MESSAGES
         status, message = describe(code, cycle=1, periods=3, max_periods=400, damping=1.0)
-        assert status in ("ok", "not_periodic", "penetrated", "stopped", "failed") and message
+        assert status in ("ok", "not_periodic", "penetrated", "stopped", "failed", "budget") and message
     assert set(STEPPERS) == {"dopri5", "radau"} and len(set(STEPPERS.values())) == 2
     assert len(set(int(q) for q in pl.Q)) == pl.N_Q and len(set(int(s) for s in pl.Stats)) == pl.N_STATS
 

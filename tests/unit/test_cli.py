@@ -44,7 +44,7 @@ def test_info_lists_derived_quantities(example_path):
 def test_bad_frequency_and_bad_file(tmp_path, example_path):
     res = runner.invoke(app, ["simulate", str(example_path), "--frequency", "0Hz", "--out", str(tmp_path)])
     assert res.exit_code == 2
-    assert "drive.frequency" in res.output and "> 0" in res.output
+    assert "drive.frequency" in res.output and ">= 0.01" in res.output
     res = runner.invoke(app, ["simulate", str(example_path), "--frequency", "4 mm", "--out", str(tmp_path)])
     assert res.exit_code == 2 and "--frequency" in res.output
     bad = tmp_path / "bad.toml"

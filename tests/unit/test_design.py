@@ -47,12 +47,12 @@ def test_with_changes_is_a_copy(prototype):
     [
         ({"flap.lenght": "20 mm"}, "flap.lenght", "did you mean 'length'"),
         ({"flap.length": "20 kg"}, "flap.length", "a length"),
-        ({"flap.length": "-2 mm"}, "flap.length", "> 0"),
-        ({"flap.width": 0}, "flap.width", "> 0"),
-        ({"flap.magnet_position": "25 mm"}, "flap.magnet_position", "<= flap.length"),
+        ({"flap.length": "-2 mm"}, "flap.length", ">= 0.0001"),
+        ({"flap.width": 0}, "flap.width", ">= 1e-05"),
+        ({"flap.magnet_position": "25 mm"}, "flap.magnet_position", "flap.length - magnets.length/2"),
         ({"rotor.closest_distance": "1 mm"}, "rotor.closest_distance", "overlap"),
-        ({"drive.frequency": 0}, "drive.frequency", "> 0"),
-        ({"drive.frequency": "-4 Hz"}, "drive.frequency", "> 0"),
+        ({"drive.frequency": 0}, "drive.frequency", ">= 0.01"),
+        ({"drive.frequency": "-4 Hz"}, "drive.frequency", ">= 0.01"),
         ({"drive.frequency": float("nan")}, "drive.frequency", "finite"),
         ({"rotor.n_magnets": 12}, "rotor.n_magnets", "do not overlap"),
         ({"rotor.n_magnets": 2.5}, "rotor.n_magnets", "integer"),
@@ -123,3 +123,37 @@ def test_derived_values(prototype):
     assert d.virtual_thickness == pytest.approx((1.5e-3 + 15e-3) / 2)
     assert d.contact_band == pytest.approx(f.thickness / 10)
     assert math.isclose(d.omega, 2 * math.pi * 4.0)
+
+
+# ------------------------------------------------------------------ physical admission (bounded input)
+@pytest.mark.parametrize("changes,field,words", [
+    ({"solver.rtol": 1e-300}, "solver.rtol", ">= 1e-12"),
+    ({"solver.steady_tolerance": 1e-300}, "solver.steady_tolerance", ">= 1e-12"),
+    ({"contact.damping_precision": 5e-324}, "contact.damping_precision", ">= 1e-06"),
+    ({"fluid.drag_coefficient": 1e6}, "fluid.drag_coefficient", "<= 100"),
+    ({"flap.youngs_modulus": "1e6 GPa"}, "flap.youngs_modulus", "<= 1e+12"),
+    ({"magnets.dipole_moment": 2.2e-308}, "magnets.dipole_moment", ">= 1e-09"),
+    ({"fluid.density": 1.8e19}, "fluid.density", "<= 20000"),
+    ({"drive.frequency": "1e-6 Hz"}, "drive.frequency", ">= 0.01"),
+    ({"rotor.closest_distance": 1e30}, "rotor.closest_distance", "<= 0.5"),
+    ({"flap.thickness": 123456789}, "flap.thickness", "<= 0.1"),
+    ({"flap.thickness": "25 mm"}, "flap.thickness", "<= flap.length"),
+    ({"magnets.length": "30 mm"}, "magnets.length", "<= flap.length"),
+    ({"flap.magnet_position": "1 mm"}, "flap.magnet_position", "between magnets.length/2"),
+    ({"body.n_flaps": 64}, "body.n_flaps", "do not fit"),
+    ({"solver.samples_per_period": 100_000, "solver.average_cycles": 1000}, "solver.samples_per_period", "10,000,000"),
+])
+def test_physical_admission_limits(changes, field, words):
+    """Values outside the range where the lumped model means something are refused where the design
+    is built, naming the field, the value and the range."""
+    with pytest.raises(DesignError) as err:
+        magswim.Design().with_changes(changes)
+    assert err.value.field == field
+    assert words in str(err.value)
+
+
+def test_every_numeric_field_has_finite_bounds():
+    """Every quantity field is bounded on both sides, so no admitted value is absurd."""
+    for path, spec in magswim.Design.numeric_fields().items():
+        assert spec.lo is not None and spec.hi is not None, path
+        assert math.isfinite(spec.lo) and math.isfinite(spec.hi), path

@@ -71,7 +71,7 @@ def test_integer_fields_stay_integers():
     ("drive.frequency=2mm:9mm:1mm", "frequency"),
     ("drive.frequency=2Hz,,3Hz", "comma-separated"),
     ("drive.frequency=2Hz,2Hz", "distinct"),
-    ("drive.frequency=-1Hz,2Hz", "> 0"),
+    ("drive.frequency=-1Hz,2Hz", ">= 0.01"),
     ("thrust.sign=1,2", "numeric design field"),
     ("flap.length=abc", "length"),
 ])
@@ -279,34 +279,42 @@ def test_restart_discards_a_different_partial_sweep(tmp_path, base):
     assert ds["status"].values.tolist() == ["ok"]
 
 
-def test_sigkill_at_a_random_moment_then_resume(tmp_path, base):
-    """A real kill (SIGKILL) of `magswim sweep` mid-run; the rerun finishes identically."""
+def test_sigkill_at_random_moments_then_resume(tmp_path, base):
+    """20 real kills (SIGKILL) of `magswim sweep` at random moments (while it starts, computes,
+    writes a chunk or the final file), each followed by a resume; the run that finally completes
+    writes a file identical to an uninterrupted sweep."""
     design = tmp_path / "d.toml"
     save_design(base, design)
     out = tmp_path / "k.nc"
-    args = [sys.executable, "-m", "magswim.cli", "sweep", str(design), "--vary", "drive.frequency=4Hz:5.5Hz:0.5Hz",
+    vary = "drive.frequency=3Hz:6.5Hz:0.5Hz"
+    args = [sys.executable, "-m", "magswim.cli", "sweep", str(design), "--vary", vary,
             "--chunk-size", "1", "--workers", "1", "--out", str(out)]
     env = {**os.environ, "COLUMNS": "120"}
-    proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    rng = np.random.default_rng()
     pdir = S.partial_dir(out)
-    target = int(np.random.default_rng().integers(1, 4))
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None:
-        if len(list(pdir.glob("chunk-*.npz"))) >= target:
-            break
-        time.sleep(0.02)
-    os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait()
-    done_before = len(list(pdir.glob("chunk-*.npz"))) if pdir.exists() else 0
+    finished_early = 0
+    for trial in range(20):
+        if out.exists():  # a kill came after the final write: start the sweep over, as a user would
+            out.unlink()
+            finished_early += 1
+        proc = subprocess.Popen(args, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                start_new_session=True)
+        try:
+            proc.wait(timeout=float(rng.uniform(0.3, 4.0)))
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+        # whatever the moment, no stray temporary file is left beside the output and a partial
+        # folder, if any, is one a resume accepts (checked by the next trial's run)
+        assert not list(tmp_path.glob("k.nc.tmp*")) or pdir.exists()
     r = subprocess.run(args, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert not pdir.exists()
-    ref = S.sweep(base, vary=["drive.frequency=4Hz:5.5Hz:0.5Hz"], n_workers=2)
+    ref = S.sweep(base, vary=[vary], n_workers=2)
     got = xr.load_dataset(out)
     for k in SCALARS:
         np.testing.assert_array_equal(got[k].values, ref[k].values)
     assert got["status"].values.tolist() == ref["status"].values.tolist()
-    assert done_before <= 4
 
 
 # ------------------------------------------------------------------ CLI

@@ -23,6 +23,9 @@ from .schema import SECTIONS, Design, spec_of
 
 TOP_LEVEL = ("name", *SECTIONS)
 
+#: the largest design file read (a design is a few kB; anything this large is not one)
+MAX_FILE_BYTES = 1_000_000
+
 
 def design_from_mapping(data: dict[str, Any], name: str | None = None) -> Design:
     """Build a :class:`Design` from a nested mapping (as read from TOML)."""
@@ -45,17 +48,32 @@ def load_design(path: str | Path) -> Design:
     """Read a design file. Errors name the file, the field and what is allowed."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise DesignFileError(f"{path}: {size:,} bytes; a design file is at most {MAX_FILE_BYTES:,} bytes")
         text = path.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise DesignFileError(f"{path}: no such design file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise DesignFileError(f"{path}: cannot be read ({exc})") from None
+    return loads_design(text, name=path.stem, where=str(path))
+
+
+def loads_design(text: str, name: str = "design", where: str = "<text>") -> Design:
+    """Build a design from TOML text (a file's contents, a web form's upload)."""
+    if len(text) > MAX_FILE_BYTES:
+        raise DesignFileError(f"{where}: {len(text):,} characters; a design file is at most {MAX_FILE_BYTES:,}")
+    path = where
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise DesignFileError(f"{path}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise DesignFileError(f"{path}: not a design file: arrays or tables nested too deep") from None
+    except ValueError as exc:  # e.g. an integer of more than 4300 digits
+        raise DesignFileError(f"{path}: a value cannot be read ({str(exc)[:120]})") from None
     try:
-        return design_from_mapping(data, name=path.stem)
+        return design_from_mapping(data, name=name)
     except DesignError as exc:
         raise DesignError(exc.field, exc.value, exc.allowed, (exc.hint + " " if exc.hint else "") + f"(in {path})") from None
 

@@ -137,7 +137,7 @@ class Solver(Section):
     max_cycle: int = spec_field(8, kind="int", lo=1, lo_open=False, hi=64, doc="longest steady cycle looked for, in periods tau_m (period doubling at high f)", source="assumption")
     average_cycles: int = spec_field(1, kind="int", lo=1, lo_open=False, hi=1000, doc="steady cycles averaged over", source="paper Sec. III-C2: the last periods")
     samples_per_period: int = spec_field(400, kind="int", lo=8, lo_open=False, hi=100_000, doc="time-series samples per period tau_m", source="assumption")
-    max_steps: int = spec_field(3_000_000, kind="int", lo=1000, lo_open=False, hi=1_000_000_000, doc="work budget of one solve: the most integration steps plus located events over all its runs (the C_c search included); a solve that needs more ends with status 'budget'", source="assumption: a few seconds of work")
+    max_steps: int = spec_field(1_000_000, kind="int", lo=1000, lo_open=False, hi=1_000_000_000, doc="work budget of one solve: the most integration steps plus located events over all its runs (the C_c search included); a solve that needs more ends with status 'budget'", source="assumption: a few seconds of work")
     regime: str = spec_field("auto", kind="choice", choices=("auto", "dynamic", "quasi_static"), doc="'dynamic': the steppers above; 'quasi_static': Radau IIA throughout, from the quasi-static balance (for a flap whose own oscillation is far faster than the drive); 'auto': quasi_static when natural frequency x tau_m >= 50", source="assumption")
 
     def _check(self) -> None:

@@ -183,6 +183,14 @@ def _unit_factor(unit: str, si_unit: str, what: str, path, where: str) -> float:
         ) from None
 
 
+#: bounds of a force table, checked before anything is computed
+MAX_TABLE_BYTES = 10_000_000
+MAX_TABLE_ROWS = 100_000
+MAX_LINE_CHARS = 10_000
+MAX_DISTANCE = 1.0  # m
+MAX_FORCE = 1e4  # N
+
+
 def read_force_table(path, *, distance_unit: str | None = None, force_unit: str | None = None,
                      distance_column: str | None = None, force_column: str | None = None) -> ForceTable:
     """Read a repulsion-force table (centre distance, force) from a CSV file.
@@ -202,6 +210,10 @@ def read_force_table(path, *, distance_unit: str | None = None, force_unit: str 
     """
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_TABLE_BYTES:
+            raise CalibrationError(f"{path}: {size:,} bytes; a force table is at most {MAX_TABLE_BYTES:,} bytes "
+                                   f"({MAX_TABLE_ROWS:,} rows)")
         text = path.read_text(encoding="utf-8-sig")
     except FileNotFoundError:
         raise CalibrationError(f"{path}: no such data file") from None
@@ -214,8 +226,14 @@ def read_force_table(path, *, distance_unit: str | None = None, force_unit: str 
         if not s:
             continue
         if s.startswith("#"):
-            comments.append(s[1:].strip())
+            comments.append(s[1:].strip()[:200])
             continue
+        if len(line) > MAX_LINE_CHARS:
+            raise CalibrationError(f"{path}, line {lineno}: {len(line):,} characters; a row is at most {MAX_LINE_CHARS:,}")
+        if any(ord(ch) < 0x20 and ch != "\t" for ch in line):
+            raise CalibrationError(f"{path}, line {lineno}: contains control characters (not a text table)")
+        if len(rows) > MAX_TABLE_ROWS:
+            raise CalibrationError(f"{path}: more than {MAX_TABLE_ROWS:,} rows")
         rows.append((lineno, next(csv.reader([line]))))
     if not rows:
         raise CalibrationError(f"{path}: no header line (expected e.g. 'distance [mm],force [N]')")
@@ -261,6 +279,8 @@ def read_force_table(path, *, distance_unit: str | None = None, force_unit: str 
         for i, what in ((i_d, "distance"), (i_f, "force")):
             cell = cells[i].strip()
             try:
+                if "_" in cell:  # float() reads '2_000' as 2000: a typo, not a number
+                    raise ValueError(cell)
                 v = float(cell)
             except ValueError:
                 raise CalibrationError(f"{path}, line {lineno}: the {what} must be a number; instead received {cell!r}") from None
@@ -268,8 +288,15 @@ def read_force_table(path, *, distance_unit: str | None = None, force_unit: str 
                 raise CalibrationError(f"{path}, line {lineno}: the {what} must be a finite number; instead received {cell!r} "
                                        "(remove the row or fill it in)")
             vals.append(v)
-        dist.append(vals[0] * d_fac)
-        force.append(vals[1] * f_fac)
+        d_si, f_si = vals[0] * d_fac, vals[1] * f_fac
+        if not 0.0 < d_si <= MAX_DISTANCE:
+            raise CalibrationError(f"{path}, line {lineno}: the distance must be > 0 and <= {MAX_DISTANCE:g} m; "
+                                   f"instead received {cells[i_d].strip()[:40]!r} {d_unit}")
+        if not abs(f_si) <= MAX_FORCE:
+            raise CalibrationError(f"{path}, line {lineno}: the force must be within +-{MAX_FORCE:g} N (magnets of a "
+                                   f"miniature robot); instead received {cells[i_f].strip()[:40]!r} {f_unit}")
+        dist.append(d_si)
+        force.append(f_si)
     if not dist:
         raise CalibrationError(f"{path}: a header but no data rows")
     return ForceTable(_frozen_array(dist), _frozen_array(force), str(path), d_unit, f_unit, tuple(comments))
@@ -441,6 +468,11 @@ def fit_dipole_moment(distance_m, force_N, *, min_distance=PAPER_MIN_DISTANCE, w
             f"instead received {n}"
         )
     du, fu = d[keep], f[keep]
+    if np.unique(du).size < 2:
+        raise CalibrationError(
+            f"data: the {n} points at delta >= {dmin * 1e3:g} mm are all at one distance ({du[0] * 1e3:.6g} mm); a fit "
+            "with an interval needs at least 2 distinct distances"
+        )
     if weighting == "relative" and np.any(fu <= 0):
         i = int(np.flatnonzero(fu <= 0)[0])
         raise CalibrationError(

@@ -1,0 +1,96 @@
+"""Bounded solves: the work budget, the quasi-static regime (issue: every input ends in bounded time)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import magswim
+from magswim.analysis import pipeline as pl
+from magswim.batch import simulate_many
+
+#: the design the fuzzing report found running for minutes: a short, thick, stiff flap with a small
+#: magnet, one rotor magnet, driven slowly (its own oscillation ~4,000 times faster than the drive)
+SHORT_STIFF = {"flap.length": "5 mm", "flap.thickness": "3 mm", "flap.youngs_modulus": "10 MPa",
+               "magnets.length": "1 mm", "magnets.width": "1 mm", "magnets.thickness": "0.5 mm",
+               "magnets.mass": "0.004 g", "rotor.n_magnets": 1, "drive.frequency": "0.5 Hz"}
+
+
+@pytest.mark.parametrize("engine", ["fast", "reference"])
+def test_budget_ends_the_solve_with_a_status_that_says_what_to_change(prototype, engine):
+    d = prototype.with_changes({"solver.max_steps": 1000, "contact.damping": 4.22, "solver.rtol": 1e-11})
+    r = magswim.simulate(d, engine=engine)
+    assert r.status == "budget"
+    assert "solver.max_steps = 1000" in r.message and "raise solver.max_steps" in r.message
+    # the last step, or (reference) the last solve_ivp segment, may overshoot a little
+    assert r.solver["nsteps"] + r.solver["nevents"] <= 1.1 * 1000 + 50
+
+
+def test_budget_bounds_the_whole_contact_rule(prototype):
+    """The budget counts every run of the C_c search, not each run alone."""
+    full = magswim.simulate(prototype)
+    cap = int(0.5 * (full.solver["nsteps"] + full.solver["nevents"]))
+    r = magswim.simulate(prototype.with_changes({"solver.max_steps": max(cap, 1000)}))
+    assert r.status == "budget"
+    assert r.solver["nsteps"] <= max(cap, 1000) * 1.05
+
+
+def test_a_sweep_records_a_budget_point_and_goes_on(prototype):
+    ds = simulate_many([prototype, prototype.with_changes({"solver.max_steps": 1000}), prototype])
+    assert ds["status"].values.tolist() == ["ok", "budget", "ok"]
+    assert math.isfinite(float(ds["thrust_per_flap_N"].values[2]))
+
+
+def test_default_budget_leaves_the_prototype_alone(prototype):
+    r = magswim.simulate(prototype)
+    assert r.status == "ok" and r.solver["regime"] == "dynamic"
+    assert r.solver["nsteps"] < prototype.solver.max_steps / 50
+
+
+def test_short_stiff_flap_is_solved_as_quasi_static():
+    d = magswim.Design().with_changes(SHORT_STIFF)
+    assert d.derived.natural_frequency * d.derived.tau_m > 1000  # far beyond the regime's threshold
+    r = magswim.simulate(d)
+    assert r.status == "ok" and r.solver["regime"] == "quasi_static"
+    assert "Radau" in r.solver["method"]
+    # within its budget by a wide margin (the full integration took 60 million steps)
+    assert r.solver["nsteps"] < 0.6 * d.solver.max_steps
+    # energy balance over the cycle: the magnetic work goes into the fluid and the contact, to the
+    # tolerance times the energy exchanged with the rotor
+    s = r.scalars
+    gap = s["magnetic_work_per_revolution_J"] - s["flap_dissipation_per_revolution_J"] - s["contact_dissipation_per_revolution_J"]
+    assert abs(gap) <= 1e-6 * s["energy_per_revolution_per_flap_J"]
+    # quasi-static: the flap follows the static balance, so its deflection stays near the frozen-flap one
+    assert 0 < s["amplitude_m"] < 2 * d.contact.band if d.contact.band else True
+
+
+@pytest.mark.parametrize("frequency", ["60 Hz", "20 Hz"])
+def test_quasi_static_agrees_with_the_full_integration(frequency):
+    """Where both are affordable (the flap's oscillation 36 and 108 times faster than the drive, at a
+    fixed C_c), the quasi-static solve and the full Dormand-Prince integration agree on the scalars:
+    the fast oscillation the first keeps out is a transient of the second."""
+    d = magswim.Design().with_changes({**SHORT_STIFF, "drive.frequency": frequency, "contact.damping": 1e-3,
+                                       "solver.max_periods": 3000, "solver.max_steps": 20_000_000})
+    qs = pl.solve(d, "fast", stepper="quasi_static")
+    dyn = pl.solve(d, "fast", stepper="radau")
+    assert qs.code == 0
+    for k in ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "amplitude_m", "peak_torque_moving_Nm",
+              "mean_absorbed_power_per_flap_W"):
+        a, b = qs.scalars[k], dyn.scalars[k]
+        assert abs(a - b) <= 1e-3 * abs(b), (k, a, b)
+
+
+def test_quasi_static_reference_engine_agrees_with_fast():
+    d = magswim.Design().with_changes({**SHORT_STIFF, "contact.damping": 1e-3})
+    f = magswim.simulate(d)
+    r = magswim.simulate(d, engine="reference")
+    assert f.solver["regime"] == r.solver["regime"] == "quasi_static"
+    assert f.status == r.status == "ok"
+    for k in ("thrust_per_flap_N", "amplitude_m", "energy_per_revolution_per_flap_J"):
+        assert abs(f.scalars[k] - r.scalars[k]) <= 1e-5 * abs(r.scalars[k]), k
+
+
+def test_regime_field_forces_either_regime(prototype):
+    assert pl.quasi_static(prototype.with_changes({"solver.regime": "quasi_static"}))
+    assert not pl.quasi_static(magswim.Design().with_changes({**SHORT_STIFF, "solver.regime": "dynamic"}))
+    assert np.isclose(pl.QUASI_STATIC_RATIO, 50.0)

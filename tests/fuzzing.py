@@ -1,0 +1,321 @@
+"""Adversarial inputs for every surface a user types into, and the judge of what came back.
+
+Used by ``tests/property/test_fuzz.py`` (a small run in CI) and ``scripts/fuzz.py`` (a large
+run that prints the counts). A case is generated from a seed (``random.Random``), so a failure
+is reproduced by its seed alone. Surfaces: design files (TOML text), CLI flags, calibration
+CSVs. Each case ends in one of the outcomes of :data:`OUTCOMES`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import random
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import magswim
+from magswim.design.schema import SECTIONS
+from magswim.errors import MagswimError
+
+#: what a case can end in; the last three are defects
+OUTCOMES = ("result", "clean_error", "traceback", "hang", "nan_without_status")
+
+#: a case that takes longer than this [s] is a hang (the work budget should end any solve sooner)
+TIME_BOUND = 30.0
+
+#: scalars that an 'ok' result must have finite
+CORE = ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "amplitude_m", "peak_torque_moving_Nm",
+        "contact_damping_Ns_per_m")
+
+_UNITS = ("m", "mm", "um", "g", "kg", "Hz", "rpm", "rad/s", "rev/s", "MPa", "GPa", "Pa", "N", "T", "A*m^2",
+          "N*s/m", "kg/m^3", "m^2/s", "s", "deg", "furlong", "", "mm/s", "V", "mA*h", "mN*m")
+
+_HOSTILE_STRINGS = (
+    "10**10**10 g", "(10**10)**(10**10) MPa", "9**9**9 mm", "20,5 mm", "9,5 Hz", "0.96.5.1 g", "2_000", "1e330 mm",
+    "1e308 mm", "1e-320 mm", "nan mm", "inf Hz", "-inf", "auto", "", " ", "mm", "1 mm mm", "1 / 0 mm", "x\u0000y",
+    "1\u202e mm", "1\u200b mm", "\x7f", "1 mm; rm -rf /", "[/]", "${HOME}", "../../etc/passwd", "1e5 kg*m", "0x10 mm",
+    "1 m + 1 m", "1e-6 Hz", "240 rpm", "25.13 rad/s", "1 rev/s", "-5 mm", "5 mm ", "\t5 mm", "5mm", "5 MM",
+)
+
+
+def _value(r: random.Random, spec_unit: str, default=None):
+    """A random, often hostile, raw value for a field (``default``: the field's SI default, scaled
+    by up to 10^+-3 in 40 % of the cases: extreme but often admissible designs)."""
+    if isinstance(default, (int, float)) and not isinstance(default, bool) and r.random() < 0.4:
+        v = default * 10 ** r.uniform(-3, 3)
+        return int(max(1, round(v))) if isinstance(default, int) else v
+    kind = r.randrange(12)
+    if kind == 0:
+        return r.choice([0, -1, 1, 2, 3, 64, 65, 10**6, 10**19, -(10**19), 2**63])
+    if kind == 1:
+        return r.choice([0.0, -0.0, 5e-324, 2.2e-308, 1e-300, 1e-16, 1e-9, 1e300, 1.8e308, math.inf, -math.inf,
+                         math.nan])
+    if kind == 2:
+        return r.choice([True, False, [], [1, 2], [[1]], {"a": 1}, [1, -1, 1, -1], ["x"]])
+    if kind == 3:
+        return r.choice(_HOSTILE_STRINGS)
+    if kind == 4:  # a plausible number in a random unit
+        return f"{10 ** r.uniform(-9, 9):.6g} {r.choice(_UNITS)}"
+    if kind == 5:  # the field's own unit, any magnitude
+        return f"{r.choice([-1, 1]) * 10 ** r.uniform(-30, 30):.6g} {spec_unit}".strip()
+    if kind == 6:  # a long string
+        return r.choice(["9" * r.randrange(1000, 200_000), "m" * r.randrange(1000, 100_000),
+                         "1 " + "mm*" * r.randrange(100, 10_000) + "mm"])
+    if kind == 7:
+        return "".join(chr(r.randrange(1, 0x3000)) for _ in range(r.randrange(1, 40)))
+    if kind == 8:
+        return 10 ** r.uniform(-12, 12) * r.choice([1, -1])
+    if kind == 9:
+        return r.randrange(-100, 100)
+    if kind == 10:
+        return _NESTED  # deeply nested arrays (handled in the TOML writer)
+    return r.uniform(-1, 1) * 10 ** r.randrange(-6, 7)
+
+
+class _Nested:
+    pass
+
+
+_NESTED = _Nested()
+
+
+def _toml_value(v, r: random.Random) -> str:
+    if v is _NESTED:
+        d = r.choice([10, 100, 1000, 5000])
+        return "[" * d + "1" + "]" * d
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(v, str):
+        out = []
+        for ch in v:
+            if ch in '"\\':
+                out.append("\\" + ch)
+            elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+                out.append(f"\\u{ord(ch):04x}")
+            else:
+                out.append(ch)
+        return '"' + "".join(out) + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x, r) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{k} = {_toml_value(x, r)}" for k, x in v.items()) + "}"
+    raise TypeError(type(v))
+
+
+def design_text(seed: int) -> str:
+    """A design file: the paper prototype with 1-3 hostile changes, sometimes garbled as text."""
+    r = random.Random(seed)
+    tables: dict[str, dict] = {name: {} for name in SECTIONS}
+    fields = [(s, f.name, f.metadata["spec"], f.default) for s, cls in SECTIONS.items()
+              for f in dataclasses.fields(cls)]
+    for _ in range(r.randint(1, 3)):
+        what = r.randrange(10)
+        if what <= 6:
+            s, f, spec, default = r.choice(fields)
+            tables.setdefault(s, {})[f] = _value(r, spec.display or spec.unit, default)
+        elif what == 7:
+            tables.setdefault(r.choice(list(SECTIONS)), {})[r.choice(["lenght", "x", "flap", "9", "é"])] = _value(r, "")
+        elif what == 8:
+            tables.pop(r.choice(list(tables)), None)
+        else:
+            tables["bogus" + str(r.randrange(3))] = {"a": 1}
+    lines = [f"name = {_toml_value(r.choice(['proto', '../escaped', 'x' * 300, '[/]', 'a/b']), r)}"]
+    for s, kv in tables.items():
+        lines.append(f"[{s}]")
+        lines += [f"{k} = {_toml_value(v, r)}" if k.isidentifier() else f'"{k}" = {_toml_value(v, r)}'
+                  for k, v in kv.items()]
+    text = "\n".join(lines) + "\n"
+    if r.random() < 0.15:  # garble the text itself
+        b = bytearray(text.encode("utf-8"))
+        for _ in range(r.randint(1, 5)):
+            i = r.randrange(len(b))
+            b[i] = r.randrange(256)
+        text = b.decode("utf-8", errors="replace")
+    return text
+
+
+def csv_text(seed: int) -> str:
+    """A calibration force table: the bundled one, damaged."""
+    r = random.Random(seed)
+    from magswim.studies.calibration import SAMPLE_TABLE
+
+    rows = SAMPLE_TABLE.read_text().splitlines()
+    for _ in range(r.randint(1, 4)):
+        what = r.randrange(9)
+        while len(rows) < 2:
+            rows.append("1,1")
+        i = r.randrange(1, len(rows))
+        if what == 0:
+            rows[i] = ",".join(str(_value(r, "")) for _ in range(r.randint(1, 3)))
+        elif what == 1:
+            rows[i] = rows[i].replace(",", r.choice([";", ",,", " ", "\t"]))
+        elif what == 2:
+            rows = rows[:1] + [rows[1]] * r.randint(2, 30)
+        elif what == 3:
+            rows[0] = r.choice(["distance,force", "d [furlong],F [N]", "", "distance [mm],force [mN],x", "a,b"])
+        elif what == 4:
+            rows[i] = "1e300,1e300"
+        elif what == 5:
+            rows[i] = "x" * r.randrange(1000, 200_000)
+        elif what == 6:
+            rows = rows[:r.randint(0, 3)]
+        elif what == 7:
+            rows[i] = f"{r.uniform(-5, 50):.3f},{r.choice(['nan', 'inf', '-1', '0', '2_000', '1,5'])}"
+        else:
+            rows.insert(i, "\x00\x01\x02")
+    return "\n".join(rows) + "\n"
+
+
+def cli_args(seed: int, design: Path, out: Path) -> list[str]:
+    """Flags for `magswim simulate` or `magswim info`, hostile values included."""
+    r = random.Random(seed)
+    cmd = r.choice(["simulate", "simulate", "info"])
+    args = [cmd, str(design)]
+    if cmd == "simulate":
+        args += ["--out", str(out), "--no-plot"]
+        if r.random() < 0.6:
+            args += ["--frequency", str(r.choice([*_HOSTILE_STRINGS, f"{r.uniform(0.01, 20):.3g}Hz",
+                                                  f"{r.uniform(1, 600):.3g} rpm", "4"]))]
+        if r.random() < 0.4:
+            args += ["--rtol", str(r.choice(["1e-300", "0", "-1", "nan", "1e-6", "x", "1e-12", "0.5"]))]
+        if r.random() < 0.3:
+            args += ["--engine", r.choice(["fast", "reference", "Fast", "", "x" * 1000])]
+        if r.random() < 0.2:
+            args += ["--json"]
+    if r.random() < 0.1:
+        args.append(r.choice(["--bogus", "-z", "--out"]))
+    return args
+
+
+@dataclass
+class Outcome:
+    kind: str  # one of OUTCOMES
+    detail: str
+    seconds: float
+
+
+def _judge_result(res) -> str:
+    if res.status == "ok":
+        bad = [k for k in CORE if not math.isfinite(float(res.scalars.get(k, math.nan)))]
+        if bad:
+            return "nan_without_status"
+    elif not res.message:
+        return "nan_without_status"
+    return "result"
+
+
+def run_design_case(seed: int, folder: Path) -> Outcome:
+    """Load the case's design file and simulate it."""
+    path = folder / f"case{seed}.toml"
+    path.write_text(design_text(seed), encoding="utf-8")
+    t0 = time.perf_counter()
+    try:
+        design = magswim.load_design(path)
+        res = magswim.simulate(design)
+        kind, detail = _judge_result(res), res.status
+    except MagswimError as exc:
+        kind, detail = "clean_error", str(exc)[:200]
+    except Exception as exc:  # noqa: BLE001 - this is what the fuzzer looks for
+        kind, detail = "traceback", f"{type(exc).__name__}: {str(exc)[:200]}"
+    dt = time.perf_counter() - t0
+    if dt > TIME_BOUND:
+        kind = "hang"
+    return Outcome(kind, detail, dt)
+
+
+def run_csv_case(seed: int, folder: Path) -> Outcome:
+    """Read the case's force table and fit the dipole moment to it."""
+    from magswim.studies import calibration as cal
+
+    path = folder / f"case{seed}.csv"
+    path.write_text(csv_text(seed), encoding="utf-8", errors="surrogateescape")
+    t0 = time.perf_counter()
+    try:
+        fit = cal.fit_force_table(cal.read_force_table(path))
+        ok = math.isfinite(fit.moment) and fit.moment > 0
+        kind, detail = ("result" if ok else "nan_without_status"), f"{fit.moment:.4g}"
+    except MagswimError as exc:
+        kind, detail = "clean_error", str(exc)[:200]
+    except Exception as exc:  # noqa: BLE001
+        kind, detail = "traceback", f"{type(exc).__name__}: {str(exc)[:200]}"
+    dt = time.perf_counter() - t0
+    return Outcome("hang" if dt > TIME_BOUND else kind, detail, dt)
+
+
+def run_cli_case(seed: int, folder: Path) -> Outcome:
+    """Run `magswim` in-process with the case's flags; an exit other than 0 must be a one-line
+    error, never a traceback."""
+    from typer.testing import CliRunner
+
+    from magswim.cli import app
+
+    design = folder / "proto.toml"
+    if not design.exists():
+        magswim.save_design(magswim.Design(name="proto"), design)
+    args = cli_args(seed, design, folder / f"out{seed}")
+    t0 = time.perf_counter()
+    r = CliRunner().invoke(app, args)
+    dt = time.perf_counter() - t0
+    text = r.output or ""
+    if r.exception is not None and not isinstance(r.exception, SystemExit):
+        kind, detail = "traceback", f"{type(r.exception).__name__}: {str(r.exception)[:200]}"
+    elif "Traceback" in text:
+        kind, detail = "traceback", text[-200:]
+    elif r.exit_code == 0:
+        kind, detail = "result", ""
+    else:
+        kind, detail = "clean_error", text.strip()[:200]
+    return Outcome("hang" if dt > TIME_BOUND else kind, detail, dt)
+
+
+SURFACES = {"design": run_design_case, "csv": run_csv_case, "cli": run_cli_case}
+
+
+#: plausible ranges of the fields a designer varies (SI): the corners of this box are the
+#: "corner designs" (each field at one end), where stiff, short or weak flaps live
+PLAUSIBLE = {
+    "flap.length": (5e-3, 40e-3), "flap.width": (3e-3, 15e-3), "flap.thickness": (0.5e-3, 3e-3),
+    "flap.youngs_modulus": (0.5e6, 10e6), "magnets.length": (1e-3, 5e-3), "magnets.thickness": (0.5e-3, 3e-3),
+    "rotor.n_magnets": (1, 8), "drive.frequency": (0.5, 20.0), "fluid.drag_coefficient": (0.1, 2.0),
+}
+
+
+def corner_design(seed: int):
+    """A design at a corner of :data:`PLAUSIBLE` (magnet mass and moment follow its volume: NdFeB,
+    7500 kg/m^3 and B_r V / mu0 with B_r = 1.32 T); raises MagswimError where the corner is not a
+    buildable robot (a magnet longer than the flap, rotor magnets that overlap)."""
+    r = random.Random(seed)
+    ch = {k: (lo if r.random() < 0.5 else hi) for k, (lo, hi) in PLAUSIBLE.items()}
+    a, t = ch["magnets.length"], ch["magnets.thickness"]
+    ch["flap.thickness"] = min(ch["flap.thickness"], ch["flap.length"])
+    vol = a * a * t
+    ch.update({"magnets.width": a, "magnets.mass": 7500 * vol, "magnets.dipole_moment": 1.32 * vol / (4e-7 * math.pi),
+               "rotor.closest_distance": max(t, 2e-3)})
+    return magswim.Design(name=f"corner{seed}").with_changes(ch)
+
+
+def run_corner_case(seed: int, folder: Path) -> Outcome:
+    """Simulate a corner design (valid by construction where it is buildable)."""
+    t0 = time.perf_counter()
+    try:
+        res = magswim.simulate(corner_design(seed))
+        kind, detail = _judge_result(res), f"{res.status} {res.solver.get('regime')}"
+    except MagswimError as exc:
+        kind, detail = "clean_error", str(exc)[:200]
+    except Exception as exc:  # noqa: BLE001
+        kind, detail = "traceback", f"{type(exc).__name__}: {str(exc)[:200]}"
+    dt = time.perf_counter() - t0
+    return Outcome("hang" if dt > TIME_BOUND else kind, detail, dt)
+
+
+SURFACES["corner"] = run_corner_case
