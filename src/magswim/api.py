@@ -10,6 +10,7 @@ from .design import Design
 from .engine import entry_points as _engine_entry_points
 from .engine import get_engine
 from .physics import model as m
+from .errors import SimulationError
 from .result import SimulationResult
 
 
@@ -61,7 +62,12 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
         design = design.with_changes(changes)
     t_start = time.perf_counter()
     eng = get_engine(design.solver.engine)
-    s = pl.solve(design, eng)
+    try:
+        s = pl.solve(design, eng)
+    except ArithmeticError as exc:  # an admitted design the model cannot evaluate: a bug, said as such
+        raise SimulationError(
+            f"{design.name}: the solve failed ({type(exc).__name__}: {str(exc)[:100]}); the design passed every "
+            "admission check, so this is a magswim bug: please report it with the design file") from None
     solver = {
         "engine": eng.name, "method": eng.describe("quasi_static" if pl.quasi_static(design) else design.solver.contact_stepper),
         "regime": "quasi_static" if pl.quasi_static(design) else "dynamic", "rtol": design.solver.rtol,

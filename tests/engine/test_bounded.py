@@ -94,3 +94,17 @@ def test_regime_field_forces_either_regime(prototype):
     assert pl.quasi_static(prototype.with_changes({"solver.regime": "quasi_static"}))
     assert not pl.quasi_static(magswim.Design().with_changes({**SHORT_STIFF, "solver.regime": "dynamic"}))
     assert np.isclose(pl.QUASI_STATIC_RATIO, 50.0)
+
+
+def test_an_arithmetic_failure_inside_the_solve_is_a_magswim_error(prototype, monkeypatch):
+    """Should an admitted design ever break the numerics, simulate says so as a SimulationError
+    (a magswim error the CLI prints on one line), not as a ZeroDivisionError traceback."""
+    from magswim import api
+    from magswim.errors import SimulationError
+
+    def broken(*a, **k):
+        return 1 / 0
+
+    monkeypatch.setattr(api.pl, "solve", broken)
+    with pytest.raises(SimulationError, match="ZeroDivisionError"):
+        magswim.simulate(prototype)

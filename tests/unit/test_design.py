@@ -157,3 +157,26 @@ def test_every_numeric_field_has_finite_bounds():
     for path, spec in magswim.Design.numeric_fields().items():
         assert spec.lo is not None and spec.hi is not None, path
         assert math.isfinite(spec.lo) and math.isfinite(spec.hi), path
+
+
+def test_failed_update_leaves_the_design_file_byte_for_byte(tmp_path, monkeypatch):
+    """A calibration --write whose value the design refuses, or whose write fails on disk, leaves
+    the file as it was and no temporary file beside it."""
+    from pathlib import Path
+
+    path = tmp_path / "d.toml"
+    save_design(magswim.Design(), path)
+    path.write_text("# my notes\n" + path.read_text())
+    before = path.read_bytes()
+    with pytest.raises(DesignError):
+        update_design_file(path, {"magnets.dipole_moment": 1e3})  # above the admission limit
+    assert path.read_bytes() == before
+
+    def fail(self, target):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(Path, "replace", fail)
+    with pytest.raises(DesignFileError, match="unchanged"):
+        update_design_file(path, {"magnets.dipole_moment": 8e-3})
+    assert path.read_bytes() == before
+    assert not list(tmp_path.glob("*.tmp"))

@@ -139,6 +139,10 @@ def update_design_file(path: str | Path, changes: dict[str, Any], note: str | No
     if check != new_design:  # never write a file that does not load back as intended
         raise DesignFileError(f"{path}: internal error, the updated file would not load back identically")
     tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    tmp.replace(path)
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        tmp.replace(path)  # atomic: the file is the old one or the new one, never half of either
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise DesignFileError(f"{path}: could not be updated ({exc.strerror or exc}); the file is unchanged") from None
     return new_design
