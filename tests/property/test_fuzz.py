@@ -41,15 +41,12 @@ def test_every_input_ends_in_a_result_or_a_clean_error(surface, n, tmp_path_fact
     "[rotor]\nclosest_distance = 1e30\n",
 ])
 def test_known_hostile_design_files_are_refused(text, tmp_path):
-    """The inputs the fuzzing issue reported: each is refused at once with a named error."""
-    import time
-
+    """The inputs the fuzzing issue reported: each is refused with a magswim error (how fast:
+    benchmarks/parsing.py, as a ratio to loading the prototype)."""
     import magswim
     from magswim.errors import MagswimError
 
     path = tmp_path / "d.toml"
     path.write_text(text)
-    t0 = time.perf_counter()
     with pytest.raises(MagswimError):
         magswim.load_design(path)
-    assert time.perf_counter() - t0 < 30  # a bound against hangs, not a speed claim
