@@ -214,23 +214,30 @@ def _judge_result(res) -> str:
     return "result"
 
 
-def run_design_case(seed: int, folder: Path) -> Outcome:
-    """Load the case's design file and simulate it."""
-    path = folder / f"case{seed}.toml"
-    path.write_text(design_text(seed), encoding="utf-8")
+def _timed(run) -> Outcome:
+    """Call ``run()`` (which returns (kind, detail)); a magswim error is a clean error, any other
+    exception a traceback, and a case over :data:`TIME_BOUND` a hang, whatever it returned."""
     t0 = time.perf_counter()
     try:
-        design = magswim.load_design(path)
-        res = magswim.simulate(design)
-        kind, detail = _judge_result(res), res.status
+        kind, detail = run()
     except MagswimError as exc:
         kind, detail = "clean_error", str(exc)[:200]
     except Exception as exc:  # noqa: BLE001 - this is what the fuzzer looks for
         kind, detail = "traceback", f"{type(exc).__name__}: {str(exc)[:200]}"
     dt = time.perf_counter() - t0
-    if dt > TIME_BOUND:
-        kind = "hang"
-    return Outcome(kind, detail, dt)
+    return Outcome("hang" if dt > TIME_BOUND else kind, detail, dt)
+
+
+def run_design_case(seed: int, folder: Path) -> Outcome:
+    """Load the case's design file and simulate it."""
+    path = folder / f"case{seed}.toml"
+    path.write_text(design_text(seed), encoding="utf-8")
+
+    def run():
+        res = magswim.simulate(magswim.load_design(path))
+        return _judge_result(res), res.status
+
+    return _timed(run)
 
 
 def run_csv_case(seed: int, folder: Path) -> Outcome:
@@ -239,17 +246,13 @@ def run_csv_case(seed: int, folder: Path) -> Outcome:
 
     path = folder / f"case{seed}.csv"
     path.write_text(csv_text(seed), encoding="utf-8", errors="surrogateescape")
-    t0 = time.perf_counter()
-    try:
+
+    def run():
         fit = cal.fit_force_table(cal.read_force_table(path))
         ok = math.isfinite(fit.moment) and fit.moment > 0
-        kind, detail = ("result" if ok else "nan_without_status"), f"{fit.moment:.4g}"
-    except MagswimError as exc:
-        kind, detail = "clean_error", str(exc)[:200]
-    except Exception as exc:  # noqa: BLE001
-        kind, detail = "traceback", f"{type(exc).__name__}: {str(exc)[:200]}"
-    dt = time.perf_counter() - t0
-    return Outcome("hang" if dt > TIME_BOUND else kind, detail, dt)
+        return ("result" if ok else "nan_without_status"), f"{fit.moment:.4g}"
+
+    return _timed(run)
 
 
 def run_cli_case(seed: int, folder: Path) -> Outcome:
@@ -263,19 +266,17 @@ def run_cli_case(seed: int, folder: Path) -> Outcome:
     if not design.exists():
         magswim.save_design(magswim.Design(name="proto"), design)
     args = cli_args(seed, design, folder / f"out{seed}")
-    t0 = time.perf_counter()
-    r = CliRunner().invoke(app, args)
-    dt = time.perf_counter() - t0
-    text = r.output or ""
-    if r.exception is not None and not isinstance(r.exception, SystemExit):
-        kind, detail = "traceback", f"{type(r.exception).__name__}: {str(r.exception)[:200]}"
-    elif "Traceback" in text:
-        kind, detail = "traceback", text[-200:]
-    elif r.exit_code == 0:
-        kind, detail = "result", ""
-    else:
-        kind, detail = "clean_error", text.strip()[:200]
-    return Outcome("hang" if dt > TIME_BOUND else kind, detail, dt)
+
+    def run():
+        r = CliRunner().invoke(app, args)
+        text = r.output or ""
+        if r.exception is not None and not isinstance(r.exception, SystemExit):
+            return "traceback", f"{type(r.exception).__name__}: {str(r.exception)[:200]}"
+        if "Traceback" in text:
+            return "traceback", text[-200:]
+        return ("result", "") if r.exit_code == 0 else ("clean_error", text.strip()[:200])
+
+    return _timed(run)
 
 
 SURFACES = {"design": run_design_case, "csv": run_csv_case, "cli": run_cli_case}
@@ -306,16 +307,12 @@ def corner_design(seed: int):
 
 def run_corner_case(seed: int, folder: Path) -> Outcome:
     """Simulate a corner design (valid by construction where it is buildable)."""
-    t0 = time.perf_counter()
-    try:
+
+    def run():
         res = magswim.simulate(corner_design(seed))
-        kind, detail = _judge_result(res), f"{res.status} {res.solver.get('regime')}"
-    except MagswimError as exc:
-        kind, detail = "clean_error", str(exc)[:200]
-    except Exception as exc:  # noqa: BLE001
-        kind, detail = "traceback", f"{type(exc).__name__}: {str(exc)[:200]}"
-    dt = time.perf_counter() - t0
-    return Outcome("hang" if dt > TIME_BOUND else kind, detail, dt)
+        return _judge_result(res), f"{res.status} {res.solver.get('regime')}"
+
+    return _timed(run)
 
 
 SURFACES["corner"] = run_corner_case

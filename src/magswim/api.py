@@ -68,9 +68,10 @@ def simulate(design: Design, *, engine: str | None = None, frequency: float | st
         raise SimulationError(
             f"{design.name}: the solve failed ({type(exc).__name__}: {str(exc)[:100]}); the design passed every "
             "admission check, so this is a magswim bug: please report it with the design file") from None
+    qs = pl.quasi_static(design)
     solver = {
-        "engine": eng.name, "method": eng.describe("quasi_static" if pl.quasi_static(design) else design.solver.contact_stepper),
-        "regime": "quasi_static" if pl.quasi_static(design) else "dynamic", "rtol": design.solver.rtol,
+        "engine": eng.name, "method": eng.describe("quasi_static" if qs else design.solver.contact_stepper),
+        "regime": "quasi_static" if qs else "dynamic", "rtol": design.solver.rtol,
         "steady_path": "shooting" if int(s.stat(pl.Stats.PATH)) == pl.PATH_SHOOTING else "march",
         "nfev": int(s.stat(pl.Stats.NFEV)), "nsteps": int(s.stat(pl.Stats.NSTEPS)),
         "nevents": int(s.stat(pl.Stats.N_EVENTS)), "contact_rule_solves": int(s.stat(pl.Stats.CC_SOLVES)),

@@ -8,6 +8,8 @@ import pytest
 import magswim
 from magswim.analysis import pipeline as pl
 from magswim.batch import simulate_many
+from magswim.physics import model as m
+from scipy.optimize import brentq
 
 #: the design the fuzzing report found running for minutes: a short, thick, stiff flap with a small
 #: magnet, one rotor magnet, driven slowly (its own oscillation ~4,000 times faster than the drive)
@@ -60,8 +62,18 @@ def test_short_stiff_flap_is_solved_as_quasi_static():
     s = r.scalars
     gap = s["magnetic_work_per_revolution_J"] - s["flap_dissipation_per_revolution_J"] - s["contact_dissipation_per_revolution_J"]
     assert abs(gap) <= 1e-6 * s["energy_per_revolution_per_flap_J"]
-    # quasi-static: the flap follows the static balance, so its deflection stays near the frozen-flap one
-    assert 0 < s["amplitude_m"] < 2 * d.contact.band if d.contact.band else True
+    # quasi-static: the flap follows the static balance F_m(z, phi) = k_b (z - z0); its largest
+    # deflection is the balance's, found here independently (scipy's brentq over the rotor angle)
+    p = pl.parameters(d)
+    z0, kb = p[m.P_Z0], p[m.P_KB]
+    static_max = 0.0
+    for phi in np.linspace(0.0, 2 * np.pi, 2001):
+        def g(z, phi=phi):
+            return m.magnetic_at(z, phi, p)[0] - kb * (z - z0)
+        if g(z0) > 0:
+            static_max = max(static_max, brentq(g, z0, z0 + 0.01, xtol=1e-15) - z0)
+    assert static_max > 0
+    assert abs(s["max_deflection_m"] - static_max) <= 1e-4 * static_max
 
 
 @pytest.mark.parametrize("frequency", ["60 Hz", "20 Hz"])
@@ -91,9 +103,10 @@ def test_quasi_static_reference_engine_agrees_with_fast():
 
 
 def test_regime_field_forces_either_regime(prototype):
+    stiff = magswim.Design().with_changes(SHORT_STIFF)
+    assert not pl.quasi_static(prototype) and pl.quasi_static(stiff)  # "auto"
     assert pl.quasi_static(prototype.with_changes({"solver.regime": "quasi_static"}))
-    assert not pl.quasi_static(magswim.Design().with_changes({**SHORT_STIFF, "solver.regime": "dynamic"}))
-    assert np.isclose(pl.QUASI_STATIC_RATIO, 50.0)
+    assert not pl.quasi_static(stiff.with_changes({"solver.regime": "dynamic"}))
 
 
 def test_an_arithmetic_failure_inside_the_solve_is_a_magswim_error(prototype, monkeypatch):

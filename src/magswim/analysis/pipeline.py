@@ -43,7 +43,7 @@ from numba import prange
 
 from ..engine import get_engine
 from ..engine._common import state_scales
-from ..engine._loop import N_REC, QUASI_STATIC, STEPPERS, Rec, advance
+from ..engine._loop import N_REC, QUASI_STATIC, Rec, advance, stepper_code
 from ..engine.status import Status, describe
 from ..physics import model as m
 from ..physics._jit import kernel, parallel_kernel
@@ -176,8 +176,7 @@ def settings(design, stepper: str | None = None) -> np.ndarray:
     q[Q.SPP] = sol.samples_per_period
     q[Q.RTOL] = sol.rtol
     q[Q.SHOOT] = 1.0
-    q[Q.STEPPER] = QUASI_STATIC if (stepper == "quasi_static" or (stepper is None and quasi_static(design))) \
-        else STEPPERS[stepper or sol.contact_stepper]
+    q[Q.STEPPER] = stepper_code(stepper or ("quasi_static" if quasi_static(design) else sol.contact_stepper))
     q[Q.PHASE_AUTO] = 1.0 if design.drive.initial_phase == "auto" else 0.0
     q[Q.MAX_STEPS] = sol.max_steps
     return q
@@ -879,6 +878,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     st_run = _OK
     rule_nfev = 0.0
     rule_nsteps = 0.0
+    work = 0.0  # steps + events of every run so far (what the budget counts)
     if q[Q.AUTO] != 0.0:
         res = np.zeros(N_RULE)
         st = contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res)
@@ -887,6 +887,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
         # every run of the rule counts (the chosen one is counted with the run below)
         rule_nfev = res[Rule.NFEV] - info[Info.NFEV]
         rule_nsteps = res[Rule.NSTEPS] - info[Info.NSTEPS]
+        work = res[Rule.WORK]
         if st != _OK and st != _NOT_PERIODIC:  # no C_c prevents penetration, or a run failed
             sc[SC.contact_damping_Ns_per_m] = np.nan
             stats[Stats.STATUS] = st
@@ -903,6 +904,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     else:  # a fixed C_c: the march, with shooting (the rule leaves its chosen run in the buffers)
         info[Info.BUDGET] = q[Q.MAX_STEPS]
         st_run = steady(p, q, _off(q), q[Q.SHOOT] != 0.0, spp, ev, y, info, ring_s, ring_y, rng)
+        work = info[Info.NSTEPS] + info[Info.N_EVENTS]
     sc[SC.contact_damping_Ns_per_m] = p[m.P_CC]
     n = int(info[Info.PERIODS])
     cycle = int(info[Info.CYCLE])
@@ -927,8 +929,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     ye = y_ends if y_ends.shape[0] >= 2 else np.empty((2, m.N_STATE))
     cap = ev.shape[0]
     rec = np.empty(N_REC)
-    spent = stats[Stats.NSTEPS] + n_ev  # the rule's runs' events are not in n_ev: a slightly larger budget
-    rec[Rec.BUDGET] = max(q[Q.MAX_STEPS] - spent, 1.0) if q[Q.MAX_STEPS] > 0 else 0.0
+    rec[Rec.BUDGET] = max(q[Q.MAX_STEPS] - work, 1.0) if q[Q.MAX_STEPS] > 0 else 0.0
     st_w, zmin_win, zmax_win = steady_window(p, q, n, cycle, int(info[Info.CONTACT]), int(info[Info.H]), y, ring_s,
                                               ring_y, rng, ev[min(n_ev, cap):], wt[:ns], ws[:ns], ye, rec)
     stats[Stats.NFEV] += rec[Rec.NFEV]

@@ -63,19 +63,18 @@ def loads_design(text: str, name: str = "design", where: str = "<text>") -> Desi
     """Build a design from TOML text (a file's contents, a web form's upload)."""
     if len(text) > MAX_FILE_BYTES:
         raise DesignFileError(f"{where}: {len(text):,} characters; a design file is at most {MAX_FILE_BYTES:,}")
-    path = where
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise DesignFileError(f"{path}: not valid TOML: {exc}") from None
+        raise DesignFileError(f"{where}: not valid TOML: {exc}") from None
     except RecursionError:
-        raise DesignFileError(f"{path}: not a design file: arrays or tables nested too deep") from None
+        raise DesignFileError(f"{where}: not a design file: arrays or tables nested too deep") from None
     except ValueError as exc:  # e.g. an integer of more than 4300 digits
-        raise DesignFileError(f"{path}: a value cannot be read ({str(exc)[:120]})") from None
+        raise DesignFileError(f"{where}: a value cannot be read ({str(exc)[:120]})") from None
     try:
         return design_from_mapping(data, name=name)
     except DesignError as exc:
-        raise DesignError(exc.field, exc.value, exc.allowed, (exc.hint + " " if exc.hint else "") + f"(in {path})") from None
+        raise DesignError(exc.field, exc.value, exc.allowed, (exc.hint + " " if exc.hint else "") + f"(in {where})") from None
 
 
 def _toml_value(path: str, value):

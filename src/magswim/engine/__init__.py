@@ -99,18 +99,13 @@ def integrate(engine, p, y0, contact, h, t0, t1, rtol, sample_times=None, stop_o
     while True:
         ev = np.empty((event_rows, 4))
         code = int(eng.advance(p, np.asarray(y0, dtype=float), int(contact), int(h), float(t0), float(t1), float(rtol),
-                               atol, st, bool(stop_on_penetration), ev, samples, y_out, rec, _stepper_code(stepper)))
+                               atol, st, bool(stop_on_penetration), ev, samples, y_out, rec, _loop.stepper_code(stepper)))
         n = int(rec[Rec.N_EVENTS])
         if n <= event_rows:
             break
         event_rows = 2 * n
     return Interval(code, y_out, float(rec[Rec.T]), int(rec[Rec.CONTACT]), int(rec[Rec.H]), ev[:n].copy(), samples,
                     rec.copy())
-
-
-def _stepper_code(name: str) -> int:
-    """The loop's code for a stepper name: a key of :data:`STEPPERS`, or "quasi_static"."""
-    return _loop.QUASI_STATIC if name == "quasi_static" else STEPPERS[name]
 
 
 def entry_points() -> list:

@@ -46,6 +46,11 @@ RADAU = 1
 QUASI_STATIC = 2
 STEPPERS = {"dopri5": DOPRI5, "radau": RADAU}
 
+
+def stepper_code(name: str) -> int:
+    """The loop's code for a stepper name: a key of :data:`STEPPERS`, or "quasi_static"."""
+    return QUASI_STATIC if name == "quasi_static" else STEPPERS[name]
+
 #: a Dormand-Prince step accepted in contact with h C_c / m-bar above this is at its stability
 #: limit (DP5's real stability interval ends at -3.3), so the impact transient has decayed below
 #: the tolerance: the rest of the contact segment is stepped with Radau IIA.
@@ -133,6 +138,21 @@ def _record_event(ev, n_ev, t, kind, z, zd):
 
 
 @njit(cache=True, nogil=True, inline="always")
+def _sort_by(n, keys, idx):
+    """Sort keys[:n] in place, carrying idx[:n] along (a stable insertion sort: few entries)."""
+    for a in range(1, n):
+        r = keys[a]
+        e = idx[a]
+        b = a - 1
+        while b >= 0 and keys[b] > r:
+            keys[b + 1] = keys[b]
+            idx[b + 1] = idx[b]
+            b -= 1
+        keys[b + 1] = r
+        idx[b + 1] = e
+
+
+@njit(cache=True, nogil=True, inline="always")
 def _step_events(na, act, roots, kinds, terms, g, guarded, t_old, t, hh, y_old, Q, p, buf, herm, f_old, y, f, ev, n_ev,
                  n):
     """The ``na`` events whose functions changed sign over the step [t_old, t] (indices in ``act``):
@@ -142,17 +162,7 @@ def _step_events(na, act, roots, kinds, terms, g, guarded, t_old, t, hh, y_old, 
     for a in range(na):
         fa = g[act[a]] if guarded[act[a]] else np.nan
         roots[a] = _brentq_event(kinds[act[a]], t_old, t, t_old, hh, y_old, Q, p, buf, herm, f_old, y, f, fa)
-    # sort the active events by root (insertion sort, few entries)
-    for a in range(1, na):
-        r = roots[a]
-        e = act[a]
-        b = a - 1
-        while b >= 0 and roots[b] > r:
-            roots[b + 1] = roots[b]
-            act[b + 1] = act[b]
-            b -= 1
-        roots[b + 1] = r
-        act[b + 1] = e
+    _sort_by(na, roots, act)
     zmin = np.inf
     zmax = -np.inf
     for a in range(na):
@@ -324,6 +334,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     else:
                         _radau.hermite(r, t, hh, y, f, y_new, f_new, buf)
                         nt_t[n_nt] = r
+                        nt_order[n_nt] = n_nt
                         nt_k[n_nt] = kinds[act[a]]
                         nt_z[n_nt] = buf[0]
                         nt_zd[n_nt] = buf[1]
@@ -389,16 +400,11 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     t_end = t_term
             if n_nt > 0:
                 # the record-only events of a Radau step (before its terminal one), in time order
-                for a in range(n_nt):
-                    b = 0
-                    for c in range(n_nt):
-                        if nt_t[c] < nt_t[a] or (nt_t[c] == nt_t[a] and c < a):
-                            b += 1
-                    nt_order[b] = a
+                _sort_by(n_nt, nt_t, nt_order)
                 for b in range(n_nt):
                     a = nt_order[b]
-                    if nt_t[a] <= t:
-                        n_ev = _record_event(ev, n_ev, nt_t[a], nt_k[a], nt_z[a], nt_zd[a])
+                    if nt_t[b] <= t:
+                        n_ev = _record_event(ev, n_ev, nt_t[b], nt_k[a], nt_z[a], nt_zd[a])
                         zmin = min(zmin, nt_z[a])
                         zmax = max(zmax, nt_z[a])
             if r_event >= 0:
