@@ -294,15 +294,21 @@ PLAUSIBLE = {
 def corner_design(seed: int):
     """A design at a corner of :data:`PLAUSIBLE` (magnet mass and moment follow its volume: NdFeB,
     7500 kg/m^3 and B_r V / mu0 with B_r = 1.32 T); raises MagswimError where the corner is not a
-    buildable robot (a magnet longer than the flap, rotor magnets that overlap)."""
-    r = random.Random(seed)
-    ch = {k: (lo if r.random() < 0.5 else hi) for k, (lo, hi) in PLAUSIBLE.items()}
+    buildable robot (a magnet longer than the flap, rotor magnets that overlap). ``seed``: an int
+    (a random corner) or a sequence of 0/1, one per field of PLAUSIBLE."""
+    if isinstance(seed, int):
+        r = random.Random(seed)
+        bits = [r.random() >= 0.5 for _ in PLAUSIBLE]
+    else:  # the corner itself: one 0 (low end) or 1 (high end) per field of PLAUSIBLE
+        bits = list(seed)
+    ch = {k: (hi if b else lo) for b, (k, (lo, hi)) in zip(bits, PLAUSIBLE.items())}
     a, t = ch["magnets.length"], ch["magnets.thickness"]
     ch["flap.thickness"] = min(ch["flap.thickness"], ch["flap.length"])
     vol = a * a * t
     ch.update({"magnets.width": a, "magnets.mass": 7500 * vol, "magnets.dipole_moment": 1.32 * vol / (4e-7 * math.pi),
                "rotor.closest_distance": max(t, 2e-3)})
-    return magswim.Design(name=f"corner{seed}").with_changes(ch)
+    name = f"corner{seed}" if isinstance(seed, int) else "corner-" + "".join(str(int(b)) for b in bits)
+    return magswim.Design(name=name).with_changes(ch)
 
 
 def run_corner_case(seed: int, folder: Path) -> Outcome:

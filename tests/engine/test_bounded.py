@@ -102,6 +102,33 @@ def test_quasi_static_reference_engine_agrees_with_fast():
         assert abs(f.scalars[k] - r.scalars[k]) <= 1e-5 * abs(r.scalars[k]), k
 
 
+#: a corner of the plausible box (tests/fuzzing.py): a short, wide, thick, stiff flap with a 5 mm
+#: magnet held against the wall by the rotor's static pull; its C_c search used to run out of
+#: budget at very small damping, where the flap's own oscillation rings for hundreds of periods
+PRESSED = {"flap.length": "5 mm", "flap.width": "15 mm", "flap.thickness": "3 mm", "flap.youngs_modulus": "10 MPa",
+           "magnets.length": "5 mm", "magnets.width": "5 mm", "magnets.thickness": "0.5 mm",
+           "magnets.mass": "0.09375 g", "magnets.dipole_moment": 1.32 * 12.5e-9 / (4e-7 * math.pi),
+           "rotor.n_magnets": 1, "rotor.closest_distance": "2 mm", "drive.frequency": "20 Hz",
+           "fluid.drag_coefficient": 0.1}
+
+
+def test_quasi_static_rule_floor_is_a_fraction_of_the_flaps_critical_damping():
+    d = magswim.Design().with_changes(PRESSED)
+    r = magswim.simulate(d)
+    assert r.status == "ok" and r.solver["regime"] == "quasi_static"
+    # no damping is needed to keep this flap out: the rule ends on its floor, 1 % of the critical
+    # damping 2 sqrt(k_b m-bar) of the flap's own oscillation, within one step of its grid
+    c_crit = 2.0 * math.sqrt(d.derived.stiffness * d.derived.equivalent_mass)
+    cc = r.scalars["contact_damping_Ns_per_m"]
+    assert pl.QS_DAMPING_FLOOR * c_crit <= cc <= pl.QS_DAMPING_FLOOR * c_crit * (1 + d.contact.damping_precision)
+    assert r.scalars["max_penetration_m"] <= d.derived.penetration_tolerance
+    # and the floor is not what sets the answer: ten times the damping leaves thrust, energy and
+    # amplitude within 1e-3 (the static pull, not the damper, holds the flap)
+    r10 = magswim.simulate(d.with_changes({"contact.damping": 10 * cc}))
+    for k in ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "amplitude_m"):
+        assert r10.scalars[k] == pytest.approx(r.scalars[k], rel=1e-3), k
+
+
 def test_regime_field_forces_either_regime(prototype):
     stiff = magswim.Design().with_changes(SHORT_STIFF)
     assert not pl.quasi_static(prototype) and pl.quasi_static(stiff)  # "auto"

@@ -142,7 +142,7 @@ class Rule(IntEnum):
 
     CC = 0  # the chosen C_c; the last one tried when none prevents penetration
     SOLVES = 1  # runs
-    INACTIVE = 2  # 1: the floor c0 / 4^7 already passes (no damping needed)
+    INACTIVE = 2  # 1: the floor (c0 / 4^7; quasi-static: QS_DAMPING_FLOOR) already passes
     SLOPE = 3  # b of D ~ C_c^-b, for the next design's warm start
     NFEV = 4  # right-hand-side evaluations of all the runs
     NSTEPS = 5  # steps of all the runs
@@ -186,6 +186,14 @@ def settings(design, stepper: str | None = None) -> np.ndarray:
 #: frequency times the flapping period tau_m is at least this (its own oscillation 50 times faster
 #: than the drive: a non-stiff stepper would resolve it all along, the stiff one steps over it)
 QUASI_STATIC_RATIO = 50.0
+
+
+#: the C_c rule's floor in the quasi-static regime, as a fraction of the flap's own critical damping
+#: 2 sqrt(K m-bar): the lumped model damps the flap's fast oscillation only by the contact damper
+#: and the fluid's quadratic drag, so below about this it rings for hundreds of periods (a steady
+#: state the march cannot reach, and that a PDMS flap, with a loss factor of several per cent,
+#: does not have). Where even this floor keeps the flap out, the rule reports it, inactive.
+QS_DAMPING_FLOOR = 0.01
 
 
 def quasi_static(design) -> bool:
@@ -549,7 +557,9 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop):
     the band, -inf when it never came down to a minimum. ``stop``: end the run at the first
     penetration beyond the tolerance (a run expected to fail; its depth is then NaN)."""
     p[m.P_CC] = c
-    st = steady(p, q, stop, _off(q), int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
+    # quasi-static: the run starts on the slow balance, so its transient is the steady motion
+    # itself; shooting there skips only the slow decay of the flap's own ringing
+    st = steady(p, q, stop, int(q[Q.STEPPER]) == QUASI_STATIC, int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
     if st == _PENETRATED:
         return st, np.inf
     if st == _STOPPED:
@@ -591,7 +601,9 @@ def _aim(k, depth, target_depth, b, flat, kl, kh, k_floor, lr, c0, c_wall, big):
         if depth == np.inf and c_wall > 0.0:  # through the wall: at least the damper estimate
             k_next = max(k_next, int(math.ceil(math.log(c_wall / c0) / lr)))
     elif depth > 0.0:
-        k_next = k - step4
+        # passes; flat: the depth is the static balance's, not an impact's, and damping does
+        # not set it: the floor next (where it passes too, no damping is needed)
+        k_next = k_floor if flat else k - step4
     else:
         k_next = k_floor  # never came down: no damping may be needed
     if k_next <= kl or k_next >= kh:
@@ -637,7 +649,8 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     number of runs, never the answer.
 
     res (:class:`Rule`, zeros): the chosen C_c (the last one tried when none is found), runs,
-    inactive (1: the floor c0 / 4^7 already passes: no damping is needed), b, and the
+    inactive (1: the floor c0 / 4^7, or in the quasi-static regime :data:`QS_DAMPING_FLOOR` of
+    the flap's critical damping, already passes: no damping is needed), b, and the
     right-hand-side evaluations and steps of all the runs. On return the buffers hold the run at
     the chosen C_c (it is kept when a failing run comes after it).
     Returns the status of the chosen run, or NO_DAMPING."""
@@ -647,6 +660,10 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     c0 = q[Q.CC_GUESS]
     lr = math.log1p(q[Q.PRECISION])
     k_floor = -int(math.ceil(math.log(16384.0) / lr))  # g at or below c0 / 4^7: no damping needed
+    if int(q[Q.STEPPER]) == QUASI_STATIC:  # the floor is a fraction of the flap's critical damping
+        c_qs = QS_DAMPING_FLOOR * 2.0 * math.sqrt(p[m.P_KB] * p[m.P_MBAR])
+        if c_qs > c0 * math.exp(k_floor * lr):
+            k_floor = int(math.ceil(math.log(c_qs / c0) / lr))
     k_ceiling = int(math.ceil(30.0 * math.log(4.0) / lr))
     b = slope if slope > 0.0 else DEFAULT_SLOPE
     big = 1 << 40
@@ -1100,7 +1117,7 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
                 p[m.P_CC] = sc[SC.contact_damping_Ns_per_m]
                 q = q.copy()
                 q[Q.AUTO] = 0.0
-                q[Q.SHOOT] = 0.0
+                q[Q.SHOOT] = 1.0 if q[Q.STEPPER] == QUASI_STATIC else 0.0  # as the rule ran it
                 rule = stats.copy()
             continue
         break
