@@ -3,7 +3,8 @@
 Used by ``tests/property/test_fuzz.py`` (a small run in CI) and ``scripts/fuzz.py`` (a large
 run that prints the counts). A case is generated from a seed (``random.Random``), so a failure
 is reproduced by its seed alone. Surfaces: design files (TOML text), CLI flags, calibration
-CSVs. Each case ends in one of the outcomes of :data:`OUTCOMES`.
+CSVs, output names and paths (a design's name, ``--out``), corner designs. Each case ends in one
+of the outcomes of :data:`OUTCOMES`.
 """
 
 from __future__ import annotations
@@ -279,7 +280,59 @@ def run_cli_case(seed: int, folder: Path) -> Outcome:
     return _timed(run)
 
 
-SURFACES = {"design": run_design_case, "csv": run_csv_case, "cli": run_cli_case}
+_HOSTILE_NAMES = ("../escaped-by-name", "/abs/name", "a" * 200, "[/]", "[bold]x", "..", ".", "-rf", "CON", "x\u202ey",
+                  "zero\u200bwidth", "ü ö ß", "a/../../b", "C:\\x", "~/x", "$(id)", "name.nc", " spaced ", "x" * 96)
+_OUT_KINDS = ("fresh", "nested", "file", "under_file", "dotdot", "existing", "long")
+
+
+def run_output_case(seed: int, folder: Path) -> Outcome:
+    """`magswim simulate` of a design with a hostile ``name`` into a hostile ``--out``: it either
+    writes every file inside that folder and reports each, or exits with a one-line error (the
+    solve is cheap: a fixed C_c, few samples). A file written anywhere else is a defect."""
+    from typer.testing import CliRunner
+
+    from magswim.cli import app
+
+    r = random.Random(seed)
+    case = folder / f"o{seed}"
+    case.mkdir()
+    name = r.choice(_HOSTILE_NAMES) if r.random() < 0.8 else "".join(r.choice("ab/.\\[]_- \u00e9\u202e")
+                                                                     for _ in range(r.randint(1, 40)))
+    kind = r.choice(_OUT_KINDS)
+    (case / "afile").write_text("x")
+    out = {"fresh": case / "out", "nested": case / "a" / "b" / "out", "file": case / "afile",
+           "under_file": case / "afile" / "out", "dotdot": case / "out" / ".." / "out2", "existing": case,
+           "long": case / ("d" * 200)}[kind]
+    design = case / "d.toml"
+
+    def run():
+        try:
+            d = magswim.Design(name=name).with_changes({"contact.damping": 4.22, "solver.samples_per_period": 16})
+        except MagswimError as exc:
+            return "clean_error", str(exc)[:200]
+        magswim.save_design(d, design)
+        before = {p for p in case.rglob("*")}
+        res = CliRunner().invoke(app, ["simulate", str(design), "--out", str(out), "--no-plot", "--json"])
+        if res.exception is not None and not isinstance(res.exception, SystemExit):
+            return "traceback", f"{type(res.exception).__name__}: {str(res.exception)[:200]}"
+        new = {p for p in case.rglob("*") if p.is_file()} - before
+        if res.exit_code != 0:
+            lines = [ln for ln in (res.output or "").splitlines() if ln.strip()]
+            if len(lines) != 1 or not lines[0].startswith("error:") or new:
+                return "traceback", f"not a one-line error, or files written: {(res.output or '')[-200:]}"
+            return "clean_error", lines[0][:200]
+        import json
+
+        reported = {Path(v).resolve() for k, v in json.loads(res.stdout).items() if k.startswith("file_")}
+        outside = [p for p in new if p.resolve().parent != out.resolve()]
+        if outside or not reported or reported != {p.resolve() for p in new}:
+            return "traceback", f"wrote {sorted(map(str, new))[:3]} but reported {sorted(map(str, reported))[:3]}"
+        return "result", kind
+
+    return _timed(run)
+
+
+SURFACES = {"design": run_design_case, "csv": run_csv_case, "cli": run_cli_case, "output": run_output_case}
 
 
 #: plausible ranges of the fields a designer varies (SI): the corners of this box are the

@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
-from .errors import DesignError, DesignFileError, MagswimError, SimulationError
+from .errors import DesignError, DesignFileError, MagswimError, MagswimWarning, SimulationError
 
 __version__ = "0.1.0"
 
@@ -23,6 +23,7 @@ _LAZY = {
     "simulate": ".api",
     "Design": ".design",
     "load_design": ".design",
+    "loads_design": ".design",
     "save_design": ".design",
     "update_design_file": ".design",
     "SimulationResult": ".result",
@@ -30,13 +31,13 @@ _LAZY = {
 }
 
 __all__ = [
-    "Design", "DesignError", "DesignFileError", "MagswimError", "SimulationError", "SimulationResult",
-    "load_design", "load_result", "save_design", "simulate", "update_design_file", "__version__",
+    "Design", "DesignError", "DesignFileError", "MagswimError", "MagswimWarning", "SimulationError",
+    "SimulationResult", "load_design", "loads_design", "load_result", "save_design", "simulate", "update_design_file", "__version__",
 ]
 
 if TYPE_CHECKING:  # for type checkers and IDEs; never executed
     from .api import simulate
-    from .design import Design, load_design, save_design, update_design_file
+    from .design import Design, load_design, loads_design, save_design, update_design_file
     from .result import SimulationResult, load_result
 
 

@@ -44,7 +44,6 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
 
     from .analysis import pipeline as pl
     from .analysis.outputs import N_SC, scalars_from_row
-    from .engine import describe
 
     rows = []
     good = []
@@ -82,10 +81,8 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
                     s = pl.solve(designs[i], "fast")  # the shared event buffer was too small: alone
                     results[i] = (s.scalars, s.status, s.message)
                     continue
-                results[i] = (scalars_from_row(SC_[k]), *describe(
-                    int(st[pl.Stats.STATUS]), cycle=int(st[pl.Stats.CYCLE]), periods=int(st[pl.Stats.PERIODS]),
-                    max_periods=designs[i].solver.max_periods, damping=st[pl.Stats.CC_LAST],
-                    max_steps=designs[i].solver.max_steps, t=st[pl.Stats.T_END]))
+                results[i] = (scalars_from_row(SC_[k]),
+                              *pl.describe_stats(int(st[pl.Stats.STATUS]), st, designs[i].solver))
             done[0] += b - a
             if progress:
                 progress(done[0])

@@ -21,8 +21,9 @@ from .errors import MagswimError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="magswim: design and simulate magnetically actuated miniature swimming robots.")
-out_console = Console()
-err_console = Console(stderr=True)
+# soft_wrap: a message or a path is never broken over lines (tables still fit the terminal)
+out_console = Console(soft_wrap=True)
+err_console = Console(stderr=True, soft_wrap=True)
 
 #: modules that add sub-commands with a ``register(app)`` function
 PLUGINS = ("magswim.cli_studies", "magswim.cli_calibrate", "magswim.cli_operator", "magswim.cli_web")
@@ -40,14 +41,46 @@ def compile_notice(engine: Optional[str] = None) -> bool:
 
 
 def fail(exc: Exception) -> None:
+    """Print ``exc`` as one line on stderr and exit with status 2."""
     from rich.markup import escape
 
-    err_console.print(f"[bold red]error:[/] {escape(str(exc))}")
+    err_console.print(f"[bold red]error:[/] {escape(' '.join(str(exc).split()))}")
     raise typer.Exit(code=2)
 
 
+def note(message: str) -> None:
+    from rich.markup import escape
+
+    err_console.print(f"[yellow]note:[/] {escape(' '.join(message.split()))}")
+
+
+def load(design_file: Path):
+    """Load a design file; its warnings (e.g. tables it left out) are printed once as notes."""
+    import warnings
+
+    from .design import load_design
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        design = load_design(design_file)
+    for w in caught:
+        note(str(w.message))
+    return design
+
+
+def output_names(design, out: Path, suffixes: dict) -> dict:
+    """{kind: path} of the files ``simulate`` writes for ``design`` into ``out``: the stem is the
+    design's name made safe for a file name (magswim.outpaths.safe_stem), each path inside ``out``."""
+    from .outpaths import inside, safe_stem
+
+    stem = f"{safe_stem(design.name)}_{design.drive.frequency:g}Hz"
+    return {k: inside(out, stem + sfx) for k, sfx in suffixes.items()}
+
+
 def result_table(result) -> Table:
-    table = Table(title=f"{result.design.name}: {result.message}", title_justify="left")
+    from rich.text import Text
+
+    table = Table(title=Text(f"{result.design.name}: {result.message}"), title_justify="left")
     table.add_column("output")
     table.add_column("value", justify="right")
     table.add_column("unit")
@@ -87,12 +120,13 @@ def simulate(
     csv: bool = typer.Option(False, "--csv", help="also write the time series as CSV"),
 ):
     """Simulate one design to its periodic steady state; print a table, write netCDF and a Fig. 6 PNG."""
-    from . import load_design
     from .api import simulate as run
+    from .outpaths import output_dir
 
     try:
-        design = load_design(design_file)
+        design = load(design_file)
         f = parse_frequency(frequency)
+        output_dir(out, "--out")  # before the solve: a folder that cannot be written fails now
         compile_notice(engine or design.solver.engine)
         if as_json:
             result = run(design, frequency=f, engine=engine, rtol=rtol)
@@ -101,17 +135,21 @@ def simulate(
                 result = run(design, frequency=f, engine=engine, rtol=rtol)
     except MagswimError as exc:
         fail(exc)
-    out.mkdir(parents=True, exist_ok=True)
-    stem = f"{result.design.name}_{result.design.drive.frequency:g}Hz"
     files = {}
     if result.timeseries.sizes:
-        files["netcdf"] = str(result.to_netcdf(out / f"{stem}.nc"))
-        if csv:
-            files["csv"] = str(result.to_csv(out / f"{stem}.csv"))
-        if not no_plot:
-            from .viz.plots import plot_dynamics
+        paths = output_names(result.design, out, {"netcdf": ".nc", "csv": ".csv", "png": ".png"})
+        try:
+            files["netcdf"] = str(result.to_netcdf(paths["netcdf"]))
+            if csv:
+                files["csv"] = str(result.to_csv(paths["csv"]))
+            if not no_plot:
+                from .viz.plots import plot_dynamics
 
-            files["png"] = str(plot_dynamics(result, out / f"{stem}.png"))
+                files["png"] = str(plot_dynamics(result, paths["png"]))
+        except OSError as exc:
+            from .outpaths import OutputPathError
+
+            fail(OutputPathError("--out", out, "a folder that can be written", exc.strerror or str(exc)))
     if as_json:
         d = result.to_dict()
         d.update({f"file_{k}": v for k, v in files.items()})
@@ -131,15 +169,16 @@ def info(design_file: Path = typer.Argument(..., help="design TOML file")):
     """Print the design and every derived quantity, with units."""
     import dataclasses
 
-    from . import load_design
+    from rich.text import Text
+
     from .design.schema import SECTIONS, UNITS_OF_DERIVED
     from .units import pretty
 
     try:
-        design = load_design(design_file)
+        design = load(design_file)
     except MagswimError as exc:
         fail(exc)
-    t = Table(title=f"design {design.name}", title_justify="left")
+    t = Table(title=Text(f"design {design.name}"), title_justify="left")
     for c in ("field", "value", "meaning", "source"):
         t.add_column(c)
     for key in SECTIONS:

@@ -52,14 +52,19 @@ def _quantity(text: Optional[str], unit: str, option: str, example: str):
     return parse_quantity(text.strip(), unit, option, example=example)
 
 
-def _load(design_file: Optional[Path], needed_for: str | None = None):
-    from . import load_design
+def _load(design_file: Optional[Path], needed_for: str | None = None, report: Optional[Path] = None):
+    """The design (None when no file is given); ``report``: the report folder, checked first so
+    that a folder that cannot be written fails before any solve."""
+    from .cli import load
+    from .outpaths import output_dir
 
+    if report is not None:
+        output_dir(report, "--report")
     if design_file is None:
         if needed_for:
             raise MagswimError(f"--design: a design file is needed {needed_for}")
         return None
-    return load_design(design_file)
+    return load(design_file)
 
 
 def _finish(result, design_file: Optional[Path], write: bool, report: Path, stem: str):
@@ -89,7 +94,7 @@ def magnet_cmd(
     from .studies.calibration import PAPER_MIN_DISTANCE, fit_force_table, read_force_table
 
     try:
-        design = _load(design_file, "for --write" if write else None)
+        design = _load(design_file, "for --write" if write else None, report)
         dmin = _quantity(min_distance, "m", "--min-distance", "3.2 mm")
         if dmin is None:
             dmin = design.rotor.closest_distance if design is not None else PAPER_MIN_DISTANCE
@@ -116,7 +121,7 @@ def drag_cmd(
     from .studies.calibration import CalibrationError, calibrate_drag
 
     try:
-        design = _load(design_file)
+        design = _load(design_file, report=report)
         try:
             br = tuple(float(x) for x in bracket.split(","))
         except ValueError:
@@ -146,7 +151,7 @@ def stiffness_cmd(
     from .studies.calibration import stiffness_check
 
     try:
-        design = _load(design_file)
+        design = _load(design_file, report=report)
         chk = stiffness_check(design, measured_deflection, separation, model=model, at=at)
         _finish(chk, design_file, False, report, "stiffness_check")
     except MagswimError as exc:
@@ -167,7 +172,7 @@ def body_drag_cmd(
     from .studies.calibration import body_drag_from_speed
 
     try:
-        design = _load(design_file)
+        design = _load(design_file, report=report)
         if thrust is None:  # the model's thrust: one simulation
             _compile_notice(engine or design.solver.engine)
         cal = body_drag_from_speed(design, frequency, speed, thrust=thrust, engine=engine)
@@ -189,14 +194,15 @@ def magnet_table_cmd(
     plot: bool = typer.Option(True, "--plot/--no-plot", help="also write a PNG next to the CSV"),
 ):
     """Repulsion force against centre distance for two facing cuboid magnets (magpylib), as a CSV for `calibrate magnet`."""
+    from .outpaths import output_file
     from .studies.calibration import magnet_force_table
 
     try:
+        output_file(out, "--out")
         table = magnet_force_table(size, remanence, start=start, stop=stop, points=points,
                                    other_size=other_size, other_remanence=other_remanence, cells=cells)
     except MagswimError as exc:
         _fail(exc)
-    out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(out)
     _say(f"wrote {out}: {table.distance.size} distances, "
                       f"{table.distance[0] * 1e3:g}-{table.distance[-1] * 1e3:g} mm, mesh {table.meshing}, "

@@ -62,20 +62,20 @@ def sweep_cmd(
     overwrite: bool = typer.Option(False, "--overwrite", help="replace an existing output file made by a different sweep"),
 ):
     """Sweep design fields over a grid or a sampling plan; write an xarray Dataset (netCDF/Zarr). Resumable."""
-    from .design import load_design
+    from .cli import load
     from .studies.plans import parse_set, plan_from_options
-    from .studies.sweep import partial_dir, sweep
+    from .studies.sweep import check_output, partial_dir, sweep
 
     out_console, err_console = _consoles()
     try:
-        design = load_design(design_file)
+        design = load(design_file)
         changes = dict(parse_set(s) for s in (sets or []))
         if changes:
             design = design.with_changes(changes)
         plan = plan_from_options(vary or [], sample, ranges or [], seed, magnet_at_tip)
+        out = check_output(out or Path(f"{design_file.stem}-sweep.nc"))  # before any point is computed
     except MagswimError as exc:
         _fail(exc)
-    out = out or Path(f"{design_file.stem}-sweep.nc")
     _compile_notice(design.solver.engine)
     bar = _progress_bar(err_console, f"sweep {plan.n_points} points")
     t0 = time.perf_counter()
@@ -104,12 +104,15 @@ def figures_cmd(
     workers: Optional[int] = typer.Option(None, "--workers", "-j", help="local worker processes (default: all cores)"),
 ):
     """Regenerate the paper's model figures (Figs. 6, 7, 8, 10, 12, 15) as PNG + CSV."""
+    from .cli import load
+    from .outpaths import output_dir
     from .studies import figures as F
     from .units import parse_quantity
 
     out_console, err_console = _consoles()
     try:
-        design = F.prototype_design() if design_file is None else F.load_design(design_file)
+        output_dir(out, "--out")
+        design = F.prototype_design() if design_file is None else load(design_file)
         df = None if step is None else parse_quantity(step, "Hz", "--step", example="0.25Hz")
         names = F.check_names(only)
         _compile_notice(design.solver.engine)
@@ -133,16 +136,17 @@ def animate_cmd(
     fps: int = typer.Option(20, "--fps", help="frames per second"),
 ):
     """Animate the flap, the rotor and its magnets, the wall, and a time trace of z and the forces."""
-    from . import load_design
     from .api import simulate
-    from .cli import parse_frequency
+    from .cli import load, parse_frequency
+    from .outpaths import output_file
 
     out_console, err_console = _consoles()
     try:
         from .viz.animation import check_animation_args
 
         check_animation_args(out, frames, periods, fps)
-        design = load_design(design_file)
+        output_file(out, "--out")
+        design = load(design_file)
         _compile_notice(design.solver.engine)
         with err_console.status("solving to the periodic steady state..."):
             result = simulate(design, frequency=parse_frequency(frequency))

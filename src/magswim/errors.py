@@ -7,6 +7,11 @@ class MagswimError(Exception):
     """Base class of every error magswim raises on purpose."""
 
 
+class MagswimWarning(UserWarning):
+    """Something the user should know, that does not stop the work (e.g. tables a design file
+    left out, which take their defaults)."""
+
+
 #: the most characters of a received value an error message quotes
 QUOTE_CHARS = 60
 

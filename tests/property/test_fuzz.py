@@ -19,7 +19,8 @@ def _check(outcome):
         assert 0 < len(outcome.detail) and "Traceback" not in outcome.detail
 
 
-@pytest.mark.parametrize("surface,n", [("design", 400), ("csv", 150), ("cli", 40), ("corner", 20)])
+@pytest.mark.filterwarnings("ignore::magswim.MagswimWarning")  # files that leave tables out (by design)
+@pytest.mark.parametrize("surface,n", [("design", 400), ("csv", 150), ("cli", 40), ("output", 40), ("corner", 20)])
 def test_every_input_ends_in_a_result_or_a_clean_error(surface, n, tmp_path_factory):
     folder = tmp_path_factory.mktemp(surface)
 

@@ -414,3 +414,16 @@ def test_cli_stiffness_and_magnet_table(design_file, tmp_path):
     assert cal.read_force_table(out).distance.size == 3 and out.with_suffix(".png").exists()
     r = _cli(["magnet-table", "--remanence", "1.32 mm", "--out", out])
     assert r.exit_code == 2 and "remanence" in r.output
+
+
+def test_summary_of_a_long_table_lists_its_ends_not_every_row(tmp_path):
+    """A 20,000-row table is fitted whole, but the summary (printed and written) stays short."""
+    d = np.geomspace(3.2e-3, 20e-3, 20_000)
+    m = 0.0111
+    f = 6e-7 * m**2 / d**4 * (1 + 0.01 * np.sin(np.arange(d.size)))
+    fit = cal.fit_dipole_moment(d, f, min_distance=3.2e-3)
+    assert fit.n_points == 20_000
+    assert fit.moment == pytest.approx(m, rel=1e-3)
+    text = fit.summary()
+    assert len(text.splitlines()) < 20 + cal.SUMMARY_ROWS
+    assert "19,960 more rows, not shown" in text and "uses all 20,000" in text

@@ -132,6 +132,8 @@ class Stats(IntEnum):
     PENETRATION = 13  # deepest penetration of the chosen run [m]
     CC_LAST = 14  # the last C_c the rule tried (its message when no C_c prevents penetration)
     T_END = 15  # time the last run reached [s]
+    Z_END = 16  # z there [m] (where a failed run stopped)
+    ZD_END = 17  # z' there [m/s]
 
 
 N_STATS = len(Stats)
@@ -913,6 +915,8 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
             stats[Stats.NSTEPS] = res[Rule.NSTEPS]
             stats[Stats.PERIODS] = info[Info.PERIODS]
             stats[Stats.T_END] = info[Info.T_END]
+            stats[Stats.Z_END] = y[0]
+            stats[Stats.ZD_END] = y[1]
             return st
         stats[Stats.CC_SLOPE] = res[Rule.SLOPE]
         stats[Stats.CC_INACTIVE] = res[Rule.INACTIVE]
@@ -934,6 +938,8 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     stats[Stats.N_EVENTS] = n_ev
     stats[Stats.PENETRATION] = max(0.0, p[m.P_Z0] - info[Info.ZMIN_RUN])
     stats[Stats.T_END] = info[Info.T_END]
+    stats[Stats.Z_END] = y[0]
+    stats[Stats.ZD_END] = y[1]
     if st_run != _OK and st_run != _NOT_PERIODIC:
         stats[Stats.STATUS] = st_run
         return st_run
@@ -1050,6 +1056,13 @@ _MAX_EVENT_ROWS = 1 << 22
 _MAX_WINDOW = 1 << 22  # window samples allocated up front; a second pass beyond
 
 
+def describe_stats(code: int, stats: np.ndarray, solver) -> tuple[str, str]:
+    """(status, message) of a solve from its :class:`Stats` row and the design's ``solver`` table."""
+    return describe(code, cycle=int(stats[Stats.CYCLE]), periods=int(stats[Stats.PERIODS]),
+                    max_periods=solver.max_periods, damping=stats[Stats.CC_LAST], max_steps=solver.max_steps,
+                    t=stats[Stats.T_END], z_mm=1e3 * stats[Stats.Z_END], zd=stats[Stats.ZD_END], rtol=solver.rtol)
+
+
 @dataclass
 class Solution:
     """What :func:`solve` returns for one design (SI)."""
@@ -1121,9 +1134,7 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
                 rule = stats.copy()
             continue
         break
-    status, message = describe(code, cycle=int(stats[Stats.CYCLE]), periods=int(stats[Stats.PERIODS]),
-                               max_periods=sol.max_periods, damping=stats[Stats.CC_LAST], max_steps=sol.max_steps,
-                               t=stats[Stats.T_END])
+    status, message = describe_stats(code, stats, sol)
     p_run = p.copy()
     if not math.isnan(sc[SC.contact_damping_Ns_per_m]):
         p_run[m.P_CC] = sc[SC.contact_damping_Ns_per_m]

@@ -11,12 +11,13 @@ from __future__ import annotations
 import dataclasses
 import datetime as _dt
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Any
 
 import tomlkit
 
-from ..errors import DesignError, DesignFileError
+from ..errors import DesignError, DesignFileError, MagswimWarning
 from ..units import format_quantity
 from .fields import unknown_key_error
 from .schema import SECTIONS, Design, spec_of
@@ -72,9 +73,17 @@ def loads_design(text: str, name: str = "design", where: str = "<text>") -> Desi
     except ValueError as exc:  # e.g. an integer of more than 4300 digits
         raise DesignFileError(f"{where}: a value cannot be read ({str(exc)[:120]})") from None
     try:
-        return design_from_mapping(data, name=name)
+        design = design_from_mapping(data, name=name)
     except DesignError as exc:
         raise DesignError(exc.field, exc.value, exc.allowed, (exc.hint + " " if exc.hint else "") + f"(in {where})") from None
+    missing = [key for key in SECTIONS if key not in data]
+    if missing:
+        tables = ", ".join(f"[{k}]" for k in missing)
+        warnings.warn(MagswimWarning(
+            f"{where} has no {tables} table{'s' if len(missing) > 1 else ''}: "
+            f"{'their' if len(missing) > 1 else 'its'} fields take the defaults, the paper prototype's values "
+            "(magswim info shows every value)"), stacklevel=2)
+    return design
 
 
 def _toml_value(path: str, value):

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import unicodedata
 from dataclasses import dataclass
 from functools import cached_property
 from typing import Any
@@ -19,6 +20,9 @@ from ..errors import DesignError
 from .fields import Section, Spec, parse_value, spec_field, unknown_key_error
 
 PAPER = "Valdastri et al., IEEE T-RO (paper)"
+
+#: the longest design name (it is shown in titles and made into file names)
+MAX_NAME = 200
 
 
 @dataclass(frozen=True)
@@ -222,9 +226,13 @@ class Design:
     contact: Contact = dataclasses.field(default_factory=Contact)
     thrust: Thrust = dataclasses.field(default_factory=Thrust)
     solver: Solver = dataclasses.field(default_factory=Solver)
-    name: str = "design"
+    name: str = "design"  # at most MAX_NAME characters; file names use magswim.outpaths.safe_stem of it
 
     def __post_init__(self):
+        nm = self.name
+        if not isinstance(nm, str) or not 0 < len(nm) <= MAX_NAME or any(unicodedata.category(c)[0] == "C" for c in nm):
+            raise DesignError("name", nm, f"a text of 1 to {MAX_NAME} characters without control or format "
+                              "characters (files written for the design are named after it, made safe)")
         for key, cls in SECTIONS.items():
             sec = getattr(self, key)
             if isinstance(sec, dict):

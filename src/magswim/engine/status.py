@@ -3,7 +3,7 @@ the batch and the result (as scipy's ``MESSAGES`` dict serves every ``OdeSolver`
 
 A code is what the compiled code returns; :data:`NAMES` gives the result's ``status``
 string and :data:`MESSAGES` the text (``str.format`` fields: ``cycle``, ``periods``,
-``max_periods``, ``damping``).
+``max_periods``, ``damping``, ``max_steps``, ``t``, ``z_mm``, ``zd``, ``rtol``).
 """
 
 from __future__ import annotations
@@ -40,8 +40,13 @@ MESSAGES = {
     Status.NOT_PERIODIC: "no periodic steady state within solver.max_periods = {max_periods}",
     Status.PENETRATED: "the flap magnet went through the wall (below z0 - delta_c): raise contact.damping",
     Status.STOPPED: "stopped at the first penetration beyond the tolerance",
-    Status.STEP_FAILED: "integration failed: required step size is less than spacing between numbers",
-    Status.TOO_MANY_EVENTS: "integration failed: too many mode switches in one run (event buffer full)",
+    Status.STEP_FAILED: ("integration failed at t = {t:.6g} s (z = {z_mm:.6g} mm, z' = {zd:.4g} m/s) after {periods} "
+                         "period(s): the step it needs is below the spacing of floating-point numbers; loosen "
+                         "solver.rtol (now {rtol:g}), set contact.damping to a number, or check that the magnets are not "
+                         "far stronger than the flap is stiff (magswim info shows both)"),
+    Status.TOO_MANY_EVENTS: ("integration failed at t = {t:.6g} s (z = {z_mm:.6g} mm, z' = {zd:.4g} m/s) after {periods} "
+                             "period(s): too many contact-mode switches (the flap chatters at the wall); set "
+                             "contact.damping to a number (more damping ends the chatter) or loosen solver.rtol"),
     Status.NO_DAMPING: ("contact.damping: no C_c up to {damping:g} N s/m prevents penetration; "
                         "set contact.damping to a number, or check rotor.closest_distance and the magnets"),
     Status.BUDGET: ("work budget spent: solver.max_steps = {max_steps} steps and events used up after {periods} "
@@ -53,7 +58,8 @@ MESSAGES = {
 def describe(code: int, **fields) -> tuple[str, str]:
     """(status, message) for ``code`` with the message's fields filled in."""
     code = Status(int(code))
-    defaults = {"cycle": 0, "periods": 0, "max_periods": "?", "damping": float("nan"), "max_steps": "?",
-                "t": float("nan")}
+    nan = float("nan")
+    defaults = {"cycle": 0, "periods": 0, "max_periods": "?", "damping": nan, "max_steps": "?", "t": nan,
+                "z_mm": nan, "zd": nan, "rtol": nan}
     defaults.update(fields)
     return NAMES[code], MESSAGES[code].format(**defaults)

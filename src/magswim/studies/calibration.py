@@ -45,6 +45,8 @@ from ..errors import MagswimError
 PAPER_MIN_DISTANCE = 3.2e-3
 #: the paper's fitted dipole intensity [A m^2] (Sec. III-B1)
 PAPER_DIPOLE_MOMENT = 9.11e-3
+#: the most rows of residuals a summary lists (the first and last halves; the fit uses every row)
+SUMMARY_ROWS = 40
 #: eq. (11): F = K m~^2 / delta^4 with K = 6 mu0 / (4 pi) [T m / A]
 K_COAXIAL = 6.0 * mu_0 / (4.0 * math.pi)
 #: the sample table shipped with magswim (the paper's magnets, computed with magpylib)
@@ -382,7 +384,14 @@ class DipoleFit(_WritesDesign):
             f"residuals ({kind}):",
             f"  {'delta [mm]':>10} {'F data [N]':>12} {'F fit [N]':>12} {'residual':>12}",
         ]
-        for d, f, ff, r in zip(self.distance, self.force, self.fitted, self.residuals):
+        rows = list(zip(self.distance, self.force, self.fitted, self.residuals))
+        shown = rows if len(rows) <= SUMMARY_ROWS else rows[: SUMMARY_ROWS // 2] + [None] + rows[-(SUMMARY_ROWS // 2):]
+        for row in shown:
+            if row is None:
+                lines.append(f"  ... {len(rows) - 2 * (SUMMARY_ROWS // 2):,} more rows, not shown (the fit uses all "
+                             f"{len(rows):,}; the largest |residual| is {np.max(np.abs(self.residuals)):.4g})")
+                continue
+            d, f, ff, r = row
             lines.append(f"  {d * 1e3:10.4g} {f:12.5g} {ff:12.5g} {r:12.4g}")
         return "\n".join(lines) + "\n"
 

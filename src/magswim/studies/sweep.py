@@ -40,6 +40,7 @@ from ..analysis.outputs import SCALARS
 from ..design import Design, load_design
 from ..design.io import design_to_toml
 from ..errors import MagswimError
+from ..outpaths import OutputPathError, output_file
 from .plans import Plan, SweepError, plan_from_options, spec_hash
 
 FORMAT = 1
@@ -119,6 +120,7 @@ class _PartialStore:
         self.dir = out.with_name(out.name + ".partial")
         self.n = manifest["n_points"]
         mpath = self.dir / "manifest.json"
+        self.hash = manifest["hash"]
         if self.dir.exists() and restart:
             shutil.rmtree(self.dir)
         if self.dir.exists():
@@ -126,7 +128,9 @@ class _PartialStore:
                 old = json.loads(mpath.read_text())
             except (OSError, ValueError):
                 old = None
-            if old is None or old.get("hash") != manifest["hash"] or old.get("format") != FORMAT:
+            if old is None:
+                self._adopt(out, mpath, manifest)  # killed before its manifest was written, or lost it
+            elif old.get("hash") != manifest["hash"] or old.get("format") != FORMAT:
                 raise SweepError(
                     "--out", str(out), "the output of this same sweep, or a new path",
                     f"{self.dir} holds a partial sweep of a different design or plan; run the original command to "
@@ -135,6 +139,21 @@ class _PartialStore:
         else:
             self.dir.mkdir(parents=True)
             _atomic_write(mpath, json.dumps(manifest, indent=1).encode())
+
+    def _adopt(self, out: Path, mpath: Path, manifest: dict) -> None:
+        """A ``.partial/`` without a readable manifest: each chunk carries the hash of its sweep,
+        so the chunks of this sweep are kept (and the manifest written again); an empty folder, or
+        temporary files only, is started afresh. Chunks of another sweep, or without a hash, are
+        refused: only --restart discards them."""
+        foreign = [f.name for f in self._files() if _chunk_hash(f) != self.hash]
+        if foreign:
+            raise SweepError(
+                "--out", str(out), "the output of this same sweep, or a new path",
+                f"{self.dir} has no manifest and holds chunks of another sweep ({foreign[0]}, ...); "
+                "pass --restart (restart=True) to discard them")
+        for f in self.dir.glob(".tmp-*"):
+            f.unlink(missing_ok=True)  # a write killed before its rename
+        _atomic_write(mpath, json.dumps(manifest, indent=1).encode())
 
     def _files(self):
         return sorted(self.dir.glob("chunk-*.npz"))
@@ -149,7 +168,7 @@ class _PartialStore:
     def write(self, index: np.ndarray, values: dict) -> None:
         fd, tmp = tempfile.mkstemp(dir=self.dir, prefix=".tmp-", suffix=".npz")
         with os.fdopen(fd, "wb") as fh:
-            np.savez(fh, index=index, **values)
+            np.savez(fh, index=index, sweep_hash=np.array(self.hash), **values)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, self.dir / f"chunk-{int(index[0]):012d}.npz")
@@ -157,10 +176,19 @@ class _PartialStore:
     def read_all(self):
         for f in self._files():
             with np.load(f) as z:
-                yield z["index"], {k: z[k] for k in z.files if k != "index"}
+                yield z["index"], {k: z[k] for k in z.files if k not in ("index", "sweep_hash")}
 
     def remove(self) -> None:
         shutil.rmtree(self.dir, ignore_errors=True)
+
+
+def _chunk_hash(path: Path) -> str | None:
+    """The sweep hash a chunk file carries (None: unreadable, or written without one)."""
+    try:
+        with np.load(path) as z:
+            return str(z["sweep_hash"]) if "sweep_hash" in z.files else None
+    except (OSError, ValueError, KeyError, EOFError):
+        return None
 
 
 def _atomic_write(path: Path, data: bytes) -> None:
@@ -170,6 +198,20 @@ def _atomic_write(path: Path, data: bytes) -> None:
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, path)
+
+
+def check_output(out: str | Path) -> Path:
+    """``out`` as a Path, checked before any point is computed: it ends in ``.nc`` or ``.zarr``,
+    does not name a folder (``.nc``) or a file (``.zarr``), and its folder can be written."""
+    out = Path(out)
+    if out.suffix not in (".nc", ".zarr"):
+        raise SweepError("--out", str(out), "a path ending in .nc (netCDF) or .zarr (Zarr)")
+    output_file(out, "--out", folder_ok=out.suffix == ".zarr")
+    part = partial_dir(out)
+    if part.exists() and not part.is_dir():
+        raise OutputPathError("--out", out, "a path whose partial-results folder can be made",
+                              f"{part} exists and is a file")
+    return out
 
 
 def partial_dir(out: str | Path) -> Path:
@@ -233,7 +275,20 @@ def assemble(base: Design, plan: Plan, chunks, digest: str) -> xr.Dataset:
 
 
 def _write_final(ds: xr.Dataset, out: Path) -> None:
+    """Write ``out`` whole under a temporary name, then rename it; a failed write leaves no
+    temporary file and raises OutputPathError (the chunks stay in .partial/ for a rerun)."""
     tmp = out.with_name(".tmp-" + out.name)
+    try:
+        _write_tmp_then_rename(ds, out, tmp)
+    except OSError as exc:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True) if tmp.is_dir() else tmp.unlink(missing_ok=True)
+        raise OutputPathError("--out", out, "a file that can be written",
+                              f"{exc.strerror or exc}; the computed points are kept in {partial_dir(out)}: "
+                              "rerun the same command to write the file") from None
+
+
+def _write_tmp_then_rename(ds: xr.Dataset, out: Path, tmp: Path) -> None:
     if tmp.exists():
         shutil.rmtree(tmp) if tmp.is_dir() else tmp.unlink()
     if out.suffix == ".zarr":
@@ -302,23 +357,21 @@ def sweep(design: Design | str | Path, plan: Plan | None = None, *, vary: Sequen
     chunk_size = chunk_size or default_chunk_size(total)
 
     if out is not None:
-        out = Path(out)
-        if out.suffix not in (".nc", ".zarr"):
-            raise SweepError("--out", str(out), "a path ending in .nc (netCDF) or .zarr (Zarr)")
-        if out.exists() and not partial_dir(out).exists():
+        out = check_output(out)
+        if out.exists():
             try:
                 existing = load_sweep(out)
                 same = existing.attrs.get("sweep_hash") == digest
             except Exception:  # not a sweep file
                 existing, same = None, False
-            if same:
+            if same:  # finished (it is written whole, then renamed): what is left of .partial/ goes
+                shutil.rmtree(partial_dir(out), ignore_errors=True)
                 if progress:
                     progress(total, total)
                 return existing
-            if not overwrite:
+            if not overwrite and not partial_dir(out).exists():
                 raise SweepError("--out", str(out), "a new path, or --overwrite",
                                  "the file exists and holds a different sweep")
-        out.parent.mkdir(parents=True, exist_ok=True)
         manifest = {"format": FORMAT, "hash": digest, "n_points": total, "plan": plan.to_dict(),
                     "design_toml": design_to_toml(design), "output": out.name}
         store = _PartialStore(out, manifest, restart)
@@ -399,4 +452,4 @@ def _run_dask(design, plan, chunks, samples, store, client, n_done, total, progr
             client.close()
 
 
-__all__ = ["assemble", "default_chunk_size", "load_sweep", "partial_dir", "solve_chunk", "sweep"]
+__all__ = ["assemble", "check_output", "default_chunk_size", "load_sweep", "partial_dir", "solve_chunk", "sweep"]
