@@ -48,6 +48,26 @@ def fail(exc: Exception) -> None:
     raise typer.Exit(code=2)
 
 
+def usage_error(exc) -> None:
+    """A wrong flag or argument (click's UsageError and kin), on one line like every magswim
+    error, with where to look; replaces typer's boxed panel, which wraps and splits paths."""
+    from rich.markup import escape
+
+    if type(exc).__name__ == "NoArgsIsHelpError":  # typer has printed the help already
+        return
+    ctx = getattr(exc, "ctx", None)
+    where = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+    err_console.print(f"[bold red]error:[/] {escape(' '.join(exc.format_message().split()))}{escape(where)}")
+
+
+def _one_line_usage_errors() -> None:
+    try:
+        from typer import rich_utils
+    except ImportError:  # typer without rich prints click's own one-line error
+        return
+    rich_utils.rich_format_error = usage_error
+
+
 def note(message: str) -> None:
     from rich.markup import escape
 
@@ -227,6 +247,7 @@ def _register_plugins():
 
 
 _register_plugins()
+_one_line_usage_errors()
 
 
 def main():

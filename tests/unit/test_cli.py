@@ -245,3 +245,17 @@ def test_compile_notice_skipped_without_entry_points_or_for_reference(monkeypatc
     monkeypatch.setattr(A, "entry_points", lambda: [])
     assert J.engine_notice(said.append, "reference") is False and said == []
     assert J.engine_notice(said.append, "fast") is True and len(said) == 1
+
+@pytest.mark.parametrize("args, words", [
+    (["simulate", "{example}", "--rtol", "abc"], "Invalid value for '--rtol'"),
+    (["simulate", "{example}", "--bogus"], "No such option: --bogus"),
+    (["sweep"], "Missing argument"),
+    (["calibrate", "magnet"], "Missing argument"),
+])
+def test_usage_errors_are_one_line_whatever_the_terminal_width(example_path, args, words):
+    args = [a.format(example=example_path) for a in args]
+    res = runner.invoke(app, args, env={"COLUMNS": "40"})
+    assert res.exit_code == 2
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1, res.output
+    assert lines[0].startswith("error: ") and words in lines[0] and "--help" in lines[0]
