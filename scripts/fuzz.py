@@ -25,7 +25,12 @@ SHARE = {"design": 0.55, "cli": 0.12, "csv": 0.13, "output": 0.10, "corner": 0.1
 
 
 def _worker(jobs, results, folder):
+    import warnings
+
+    from magswim import MagswimWarning
     from tests import fuzzing as F
+
+    warnings.simplefilter("ignore", MagswimWarning)  # files that leave tables out, by design
 
     while True:
         job = jobs.get()

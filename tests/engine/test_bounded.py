@@ -129,6 +129,25 @@ def test_quasi_static_rule_floor_is_a_fraction_of_the_flaps_critical_damping():
         assert r10.scalars[k] == pytest.approx(r.scalars[k], rel=1e-3), k
 
 
+def test_quasi_static_creep_limited_threshold_is_found_and_is_the_grid_threshold():
+    """A corner design (5 mm flap, 15 mm wide, 3 mm thick, 10 MPa, 5 x 5 x 3 mm magnet, 1 rotor
+    magnet, 0.5 Hz) whose resting penetration lies within a few um of the tolerance: the depth
+    hardly follows C_c, and the threshold is creep-limited (about 1,700 N s/m). The rule finds it
+    within its budget, and it is what the rule defines: the grid point that passes with the one
+    below it failing, checked here by plain solves at both fixed values."""
+    from tests.fuzzing import corner_design
+
+    d = corner_design((0, 1, 1, 1, 1, 1, 0, 0, 0))
+    r = magswim.simulate(d)
+    assert r.status == "ok" and r.solver["regime"] == "quasi_static"
+    cc = r.scalars["contact_damping_Ns_per_m"]
+    tol = d.derived.penetration_tolerance
+    at = magswim.simulate(d.with_changes({"contact.damping": cc}))
+    below = magswim.simulate(d.with_changes({"contact.damping": cc / (1 + d.contact.damping_precision)}))
+    assert at.scalars["max_penetration_m"] <= tol < below.scalars["max_penetration_m"]
+    assert r.scalars["thrust_per_flap_N"] == at.scalars["thrust_per_flap_N"]  # the chosen run is the result
+
+
 def test_regime_field_forces_either_regime(prototype):
     stiff = magswim.Design().with_changes(SHORT_STIFF)
     assert not pl.quasi_static(prototype) and pl.quasi_static(stiff)  # "auto"

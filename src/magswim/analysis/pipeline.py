@@ -576,15 +576,27 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop):
 
 
 @kernel
-def _aim(k, depth, target_depth, b, flat, kl, kh, k_floor, lr, c0, c_wall, big):
+def _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, kh, k_floor, lr, c0, c_wall, big):
     """The C_c rule's next grid index after a run at index k with ``depth`` (NaN: a fail stopped at
     its first penetration; inf: through the wall; -inf: never came down), and whether that run is
     expected to fail (then it stops at its first penetration). The aim is the first grid point at
     or above the threshold the power law D ~ C_c^-b predicts, taken from the fail side when the run
     just made passed (so that the answer's run comes last); it stays inside the bracket (kl, kh)
     of the indices known to fail and to pass, and bisects it when the aim leaves it. ``c_wall``:
-    the damper estimate m-bar |v| / D* from the run's fastest approach."""
+    the damper estimate m-bar |v| / D* from the run's fastest approach. ``flat_seen``: the depth
+    did not follow C_c in an earlier pair of runs, so there is no power law to aim by: inside a
+    bracket, each run stops at its first penetration (a failing depth is not needed) and aims at
+    ``x_pass`` (the grid index where the depth, linear in log C_c through the last two passing
+    runs, reaches the limit; NaN: none), taken from the fail side, or else bisects the bracket."""
     step4 = int(math.ceil(math.log(4.0) / lr))
+    if flat_seen and kl > -big and kh < big:
+        if x_pass == x_pass:
+            k_est = int(math.ceil(x_pass))
+            k_next = k_est - 1 if k_est - 1 > kl else k_est
+            if kl < k_next < kh:
+                return k_next, True
+        k_next = (kl + kh) // 2
+        return (k_next if k_next > kl else kl + 1), True
     expect_fail = False
     if depth != depth:
         k_next = k + 1  # a stopped fail: the next grid point up
@@ -606,6 +618,7 @@ def _aim(k, depth, target_depth, b, flat, kl, kh, k_floor, lr, c0, c_wall, big):
         # passes; flat: the depth is the static balance's, not an impact's, and damping does
         # not set it: the floor next (where it passes too, no damping is needed)
         k_next = k_floor if flat else k - step4
+        expect_fail = flat  # then only whether the floor passes matters
     else:
         k_next = k_floor  # never came down: no damping may be needed
     if k_next <= kl or k_next >= kh:
@@ -676,6 +689,9 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
     prev_x = 0.0
     prev_d = 0.0
     have_prev = False
+    flat_seen = False
+    pass_k0, pass_d0, pass_k, pass_d = big, 0.0, big, 0.0  # the last two passing runs (index, depth)
+    aims = 0
     last_k = big + 1  # grid index of the last run (big + 1: not a grid point)
     sv_ev = ev[:0].copy()
     sv_rng = rng[:0].copy()
@@ -741,11 +757,25 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
                     b = bb
                 else:
                     flat = True  # the depth hardly follows C_c here: no power law to go by
+                    flat_seen = True
             prev_x = k
             prev_d = depth
             have_prev = True
         c_wall = 1.1 * p[m.P_MBAR] * abs(info[Info.ZDMIN_RUN]) / target_depth
-        k_next, expect_fail = _aim(k, depth, target_depth, b, flat, kl, kh, k_floor, lr, c0, c_wall, big)
+        # flat: where the depth through the last two passing runs reaches the limit (linear in log
+        # C_c: the static pull sets it, the damper only slows the creep); at most 3 aims in a row
+        x_pass = np.nan
+        if 0.0 < depth <= target_depth and k != pass_k:
+            pass_k0, pass_d0, pass_k, pass_d = pass_k, pass_d, k, depth
+        if (flat_seen and kl > -big and pass_k0 < big and pass_d0 != pass_d
+                and (pass_d0 - pass_d) * (pass_k0 - pass_k) < 0.0):
+            if aims < 3:
+                x_pass = pass_k + (target_depth - pass_d) * (pass_k0 - pass_k) / (pass_d0 - pass_d)
+                aims += 1
+            else:
+                aims = 0
+        k_next, expect_fail = _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, kh, k_floor, lr, c0,
+                                   c_wall, big)
         if k_next > k_ceiling:
             res[Rule.CC] = c0 * math.exp(k_next * lr)
             res[Rule.SOLVES] = solves
