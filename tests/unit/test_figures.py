@@ -152,3 +152,226 @@ def test_plotting_is_kept_out_of_the_rest_of_the_package():
             "print(any(m.startswith('matplotlib') for m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
     assert out == "False"
+
+
+# --------------------------------------------------------------------------- figure layout (issue 14, item 7)
+# Legends, labels and notes must hide no data and not spill over tick labels; the contact
+# spike must not set the force axis; log axes read "2", "10", "0.01"; CSV headers are plain.
+@pytest.fixture(scope="module")
+def fine_period():
+    """The 4 Hz steady run at the default sampling: it resolves the one-sample contact spike."""
+    design = F.prototype_design()
+    return design, F.period_result(design)
+
+
+def _display_points(ax, artist, n=40):
+    """Display coordinates of a line's (or a polygon's) vertices, densified along its segments,
+    keeping only the points inside the axes (what is clipped off is not drawn)."""
+    if hasattr(artist, "get_xydata"):
+        xy = artist.get_transform().transform(artist.get_xydata())
+        paths = [xy]
+    else:
+        t = artist.get_transform()
+        paths = [t.transform(p.vertices) for p in artist.get_paths()]
+    out = []
+    for xy in paths:
+        xy = xy[np.isfinite(xy).all(axis=1)]
+        if len(xy) > 1:
+            s = np.linspace(0, 1, n, endpoint=False)[:, None, None]
+            xy = (xy[:-1] + s * (xy[1:] - xy[:-1])).reshape(-1, 2)
+        out.append(xy)
+    pts = np.concatenate(out) if out else np.empty((0, 2))
+    return pts[_inside(ax.bbox, pts)] if len(pts) else pts
+
+
+def _inside(box, pts):
+    return (pts[:, 0] >= box.x0) & (pts[:, 0] <= box.x1) & (pts[:, 1] >= box.y0) & (pts[:, 1] <= box.y1)
+
+
+def _texts(fig):
+    """Every visible, non-empty text of the figure: tick labels, axis labels, titles, notes."""
+    out = list(fig.texts)
+    for ax in fig.axes:
+        out += ax.get_xticklabels(which="both") + ax.get_yticklabels(which="both")
+        out += [ax.xaxis.label, ax.yaxis.label, ax.title, ax._left_title, ax._right_title] + list(ax.texts)
+    return [t for t in out if t.get_visible() and t.get_text().strip()]
+
+
+def _legends(fig):
+    return [(ax, ax.get_legend()) for ax in fig.axes if ax.get_legend() is not None] + [(None, lg) for lg in fig.legends]
+
+
+def layout_problems(fig, margin=3.0):
+    """What a legend hides or overlaps: data points within ``margin`` pixels, or any text."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    problems = []
+    legends = _legends(fig)
+    for owner, leg in legends:
+        box = leg.get_window_extent(r).padded(margin)
+        for ax in fig.axes:
+            for art in list(ax.get_lines()) + list(ax.collections):
+                pts = _display_points(ax, art)
+                if len(pts) and _inside(box, pts).any():
+                    problems.append(f"legend {leg.get_texts()[0].get_text()!r} covers {art.get_label()!r}")
+        for t in _texts(fig):
+            if box.overlaps(t.get_window_extent(r)):
+                problems.append(f"legend {leg.get_texts()[0].get_text()!r} overlaps text {t.get_text()[:40]!r}")
+        for _, other in legends:
+            if other is not leg and box.overlaps(other.get_window_extent(r)):
+                problems.append("two legends overlap")
+    return problems
+
+
+def _check_layout(fig):
+    import matplotlib.pyplot as plt
+
+    try:
+        assert _legends(fig), "the figure has no legend to check"
+        assert layout_problems(fig) == []
+    finally:
+        plt.close(fig)
+
+
+@pytest.mark.parametrize("name", ["fig07", "fig10"])
+def test_legend_hides_no_data_of_fig07_and_fig10(figs, name):
+    from magswim.viz.figures import plot_figure
+
+    fig = plot_figure(figs[name])
+    # the y range is the data's, not stretched to make room for a legend inside the axes
+    ax = fig.axes[0]
+    ys = np.concatenate([np.asarray(ln.get_ydata(), float) for ln in ax.get_lines()])
+    lo, hi = ax.get_ylim()
+    assert lo >= ys.min() - 0.15 * np.ptp(ys) and hi <= ys.max() + 0.15 * np.ptp(ys)
+    _check_layout(fig)
+
+
+@pytest.mark.parametrize("name", ["fig06", "fig08", "fig12", "fig15"])
+def test_legend_hides_no_data_of_the_other_figures(figs, name):
+    from magswim.viz.figures import plot_figure
+
+    _check_layout(plot_figure(figs[name]))
+
+
+def test_layout_check_catches_a_legend_on_the_data(figs):
+    """The check above can fail: a legend put on the points of Fig. 10 is reported."""
+    import matplotlib.pyplot as plt
+
+    from magswim.viz.figures import plot_figure
+
+    fig = plot_figure(figs["fig10"])
+    ax = fig.axes[0]
+    ax.legend(loc="center left", bbox_to_anchor=(0.3, 0.6))
+    try:
+        assert any("covers" in p for p in layout_problems(fig))
+    finally:
+        plt.close(fig)
+
+
+def _force_axis_checks(ax, forces_mN):
+    """The y range is set by the non-contact forces, not by the contact spike, whose peak is labelled."""
+    others = np.concatenate([forces_mN[k] for k in ("F_m", "F_e", "F_f")])
+    lo, hi = ax.get_ylim()
+    assert lo <= others.min() and hi >= others.max()  # nothing of F_m, F_e, F_f cut off
+    assert hi - lo <= 1.5 * (others.max() - others.min())
+    fc = forces_mN["F_c"]
+    assert fc.max() > hi  # this run does have a spike (else the test proves nothing)
+    assert np.mean((fc >= lo) & (fc <= hi)) > 0.97  # only the spike is off scale, not the contact plateau
+    notes = " ".join(t.get_text() for t in ax.texts)
+    assert "peak" in notes and f"{fc.max():.3g}" in notes
+
+
+def test_fig06_force_axis_is_not_squashed_by_the_contact_spike(fine_period):
+    import matplotlib.pyplot as plt
+
+    from magswim.viz.figures import plot_figure
+
+    design, r = fine_period
+    fd = F.fig06_data(design, result=r)
+    fig = plot_figure(fd)
+    try:
+        _force_axis_checks(fig.axes[1], {k: fd.data[k].values * 1e3 for k in ("F_m", "F_e", "F_f", "F_c")})
+        assert layout_problems(fig) == []
+    finally:
+        plt.close(fig)
+
+
+def test_simulate_png_force_axis_and_legends(fine_period):
+    import matplotlib.pyplot as plt
+
+    from magswim.viz.plots import plot_dynamics, plot_torque
+
+    _, r = fine_period
+    fig = plot_dynamics(r)
+    try:
+        _force_axis_checks(fig.axes[1], {k: r.timeseries[k].values * 1e3 for k in ("F_m", "F_e", "F_f", "F_c")})
+        assert layout_problems(fig) == []
+    finally:
+        plt.close(fig)
+    _check_layout(plot_torque(r))
+
+
+@pytest.fixture(scope="module")
+def calibration_figures():
+    from types import SimpleNamespace
+
+    from magswim.studies import calibration as cal
+    from magswim.viz import calibration_plots as cp
+
+    design = F.prototype_design()
+    d = np.geomspace(2e-3, 20e-3, 24)
+    k = 6e-7  # 6 mu0 / 4 pi, eq. (11)
+    fit = cal.fit_dipole_moment(d, k * 0.01**2 / d**4 * (1 + 0.02 * np.sin(d * 1e3)))
+
+    def fake(design, frequency=None, engine=None):
+        a = 8e-3 / np.sqrt(1 + design.fluid.drag_coefficient)
+        return SimpleNamespace(status="ok", message="", scalars={"amplitude_m": a, "tip_amplitude_m": 1.1 * a})
+
+    drag = cal.calibrate_drag(design, 4.0, 6e-3, simulate=fake, amplitude_uncertainty=1e-4)
+    return {
+        "dipole_fit": lambda: cp.plot_dipole_fit(fit),
+        "drag": lambda: cp.plot_drag_calibration(drag),
+        "stiffness": lambda: cp.plot_stiffness_check(cal.stiffness_check(design, "5 mm")),
+        "body_drag": lambda: cp.plot_body_drag(cal.body_drag_from_speed(design, 4.0, 0.02, thrust=1e-3)),
+        "magnet_table": lambda: cp.plot_magnet_table(cal.magnet_force_table(distances=np.geomspace(2e-3, 20e-3, 6), cells=16)),
+    }
+
+
+@pytest.mark.parametrize("name", ["dipole_fit", "drag", "stiffness", "body_drag", "magnet_table"])
+def test_calibration_plot_legends_hide_no_data(calibration_figures, name):
+    _check_layout(calibration_figures[name]())
+
+
+@pytest.mark.parametrize("name", ["dipole_fit", "drag", "stiffness", "magnet_table"])
+def test_log_axis_tick_labels_are_plain_numbers(calibration_figures, name):
+    import matplotlib.pyplot as plt
+
+    fig = calibration_figures[name]()
+    try:
+        fig.canvas.draw()
+        labels = []
+        for ax in fig.axes:
+            for axis, ticks in ((ax.xaxis, ax.get_xticklabels), (ax.yaxis, ax.get_yticklabels)):
+                if axis.get_scale() == "log":
+                    labels += [t.get_text() for t in ticks(which="both") if t.get_visible() and t.get_text()]
+        assert labels, "no labelled log axis"
+        for s in labels:
+            assert not any(bad in s for bad in ("^", "times", "$", "\u00d7", "e-", "e+")), s
+            float(s.replace("\u2212", "-"))  # a plain number
+    finally:
+        plt.close(fig)
+
+
+def test_figure_csv_headers_are_plain_key_value_lines(figs, tmp_path):
+    import re
+
+    for name, fd in figs.items():
+        lines = [ln for ln in fd.to_csv(tmp_path / f"{name}.csv").read_text().splitlines() if ln.startswith("#")]
+        assert lines[0] == f"# figure = {name}"
+        for ln in lines:
+            assert re.fullmatch(r"# [A-Za-z_][\w .]* = \S.*", ln), ln
+            assert "{" not in ln and "}" not in ln and "': " not in ln, ln
+            assert not re.search(r"\(\s*-?\d[\d.e+-]*\s*,", ln), ln  # no tuple reprs such as (2.0, 5.0)
+    text = (tmp_path / "fig10.csv").read_text()
+    assert "# reference 1 x_range = 2 to 5" in text
+    assert "# reference 1 y = -0.0015" in (tmp_path / "fig07.csv").read_text()

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .style import COLORS, figure, save
+from .style import COLORS, figure, legend_below, legend_right, plain_log_ticks, save
 
 
 def _done(fig, path):
@@ -36,7 +36,7 @@ def plot_dipole_fit(fit, path: str | Path | None = None):
     ax1.axvline(fit.min_distance * 1e3, color="0.6", ls=":", lw=1)
     ax1.set_ylabel("repulsion force [N]")
     ax1.set_title(f"dipole intensity from {Path(fit.source).name}")
-    ax1.legend(loc="lower left")
+    legend_right(ax1)
     if fit.weighting == "relative":
         ax2.semilogx(fit.distance * 1e3, fit.residuals * 100, "o", ms=4, color=COLORS["exp"])
         ax2.set_ylabel("residual [%]\n(F/F_fit - 1)")
@@ -45,6 +45,7 @@ def plot_dipole_fit(fit, path: str | Path | None = None):
         ax2.set_ylabel("residual [mN]\n(F - F_fit)")
     ax2.axhline(0, color="0.4", lw=1)
     ax2.set_xlabel("centre distance delta [mm]")
+    plain_log_ticks(ax1, ax2)
     return _done(fig, path)
 
 
@@ -64,7 +65,8 @@ def plot_drag_calibration(cal, path: str | Path | None = None):
     what = "flap-magnet" if cal.measured == "magnet" else "tip"
     ax.set_ylabel(f"{what} amplitude, peak-to-peak [mm]")
     ax.set_title(f"{cal.design_name}: C_d from the amplitude at {cal.frequency:g} Hz")
-    ax.legend(loc="best")
+    plain_log_ticks(ax)
+    legend_below(ax, ncol=2)
     return _done(fig, path)
 
 
@@ -84,7 +86,8 @@ def plot_stiffness_check(chk, path: str | Path | None = None):
     ax.set_xlabel(f"static deflection at the {'flap magnet' if chk.at == 'magnet' else 'tip'} [mm]")
     ax.set_ylabel("force [mN]")
     ax.set_title(f"{chk.design_name}: stiffness check, predicted/measured = {chk.ratio:.3g}")
-    ax.legend(loc="best")
+    plain_log_ticks(ax)
+    legend_below(ax, ncol=2)
     return _done(fig, path)
 
 
@@ -99,7 +102,7 @@ def plot_body_drag(cal, path: str | Path | None = None):
     ax.set_xlabel("swimming speed [mm/s]")
     ax.set_ylabel("force [mN]")
     ax.set_title(f"{cal.design_name}: body drag at {cal.frequency:g} Hz")
-    ax.legend(loc="best")
+    legend_below(ax, ncol=3)
     return _done(fig, path)
 
 
@@ -116,5 +119,6 @@ def plot_magnet_table(table, path: str | Path | None = None):
     ax.set_xlabel("centre distance [mm]")
     ax.set_ylabel("repulsion force [N]")
     ax.set_title("facing cuboid magnets: " + " x ".join(f"{s * 1e3:g}" for s in table.size) + f" mm, Br {table.remanence:g} T")
-    ax.legend(loc="best")
+    plain_log_ticks(ax)
+    legend_below(ax, ncol=2)
     return _done(fig, path)

@@ -10,7 +10,7 @@ from __future__ import annotations
 import textwrap
 from pathlib import Path
 
-from .style import COLORS, figure, save
+from .style import COLORS, clip_spikes, figure, footnote, legend_below, legend_right, save
 
 MS, MN, MNM, MW, MM = 1e3, 1e3, 1e3, 1e3, 1e3  # SI -> ms, mN, mN m, mW, mm
 
@@ -23,8 +23,7 @@ def _footnote(fig, fd, skip=()):
         lines.append(f"{r.label} [{r.source}]")
     lines += fd.notes
     if lines:
-        text = "\n".join(textwrap.fill(s, 110) for s in lines)
-        fig.text(0.01, -0.01, text, ha="left", va="top", fontsize=7.5, color="0.25")
+        footnote(fig, "\n".join(textwrap.fill(s, 110) for s in lines))
 
 
 def _t(fd):
@@ -37,12 +36,15 @@ def plot_fig06(fd, path=None):
     ax1.plot(_t(fd), ds["displacement"].values * MM, color=COLORS["z"], label="model, z - z0 at the magnet")
     ax1.set_ylabel("displacement z - z0 [mm]")
     ax1.set_title(f"Fig. 6: {fd.title}")
-    ax1.legend(loc="upper right")
+    legend_right(ax1)
+    forces = {}
     for key, label in (("F_m", "F_m magnetic"), ("F_e", "F_e elastic"), ("F_f", "F_f fluidic"), ("F_c", "F_c contact")):
-        ax2.plot(_t(fd), ds[key].values * MN, color=COLORS[key], label=label)
+        forces[label] = ds[key].values * MN
+        ax2.plot(_t(fd), forces[label], color=COLORS[key], label=label)
     ax2.set_ylabel("force [mN]")
     ax2.set_xlabel("time in the steady period [ms]")
-    ax2.legend(loc="upper right", ncol=2)
+    clip_spikes(ax2, _t(fd), forces, unit="mN", xunit="ms")  # the contact impulse must not squash the other forces
+    legend_right(ax2)
     _footnote(fig, fd)
     return _out(fig, path)
 
@@ -57,9 +59,7 @@ def plot_fig07(fd, path=None):
     ax.set_xlabel("time in the flapping period [ms]")
     ax.set_ylabel("MR torque [mN m]")
     ax.set_title(f"Fig. 7: {fd.title}, f = {fd.data.attrs['frequency_Hz']:g} Hz")
-    lo = min(float(ds["torque_frozen"].min()) * MNM, *(r.y * MNM for r in fd.references if r.y is not None))
-    ax.set_ylim(lo - 0.9 * abs(lo), None)  # room below the curve and the stall line for the legend
-    ax.legend(loc="lower right", fontsize=7.5)
+    legend_below(ax)
     _footnote(fig, fd, skip=[r.label for r in fd.references if r.y is not None])
     return _out(fig, path)
 
@@ -72,7 +72,7 @@ def plot_fig08(fd, path=None):
              label="model, with the dipole couples")
     ax1.set_ylabel("MR torque [mN m]")
     ax1.set_title(f"Fig. 8: {fd.title}, f = {ds.attrs['frequency_Hz']:g} Hz")
-    ax1.legend(loc="lower right")
+    legend_right(ax1)
     p = ds["absorbed_power"].values * MW
     ax2.plot(_t(fd), p, color=COLORS["model"], label="model, eq. (12), one flap")
     ax2.axhline(ds.attrs["mean_absorbed_power_per_flap_W"] * MW, color=COLORS["model"], ls="--", lw=1.0,
@@ -80,11 +80,11 @@ def plot_fig08(fd, path=None):
     drawn = []
     for r in fd.references:
         if r.y is not None:
-            ax2.axhline(r.y * MW, color=COLORS["exp"], ls=":", lw=1.4, label=textwrap.fill(f"{r.label} [{r.source}]", 60))
+            ax2.axhline(r.y * MW, color=COLORS["exp"], ls=":", lw=1.4, label=textwrap.fill(f"{r.label} [{r.source}]", 32))
             drawn.append(r.label)
     ax2.set_ylabel("absorbed power [mW]")
     ax2.set_xlabel("time in the steady period [ms]")
-    ax2.legend(loc="upper right", fontsize=7.5)
+    legend_right(ax2)
     _footnote(fig, fd, skip=drawn)
     return _out(fig, path)
 
@@ -97,11 +97,11 @@ def plot_fig10(fd, path=None):
     ax.plot(f, ds["beats_per_minute"].values, color=COLORS["model"], marker="o", ms=4, label="model (magswim)")
     shades = ("#bbbbbb", "#e0b0b0", "#b0c4e0")
     for r, c in zip([r for r in fd.references if r.x_range], shades):
-        ax.axvspan(*r.x_range, color=c, alpha=0.35, lw=0, label=textwrap.fill(f"{r.label} [{r.source}]", 55))
+        ax.axvspan(*r.x_range, color=c, alpha=0.35, lw=0, label=textwrap.fill(f"{r.label} [{r.source}]", 50))
     ax.set_xlabel("spindle frequency f [Hz]")
     ax.set_ylabel("beats per minute [1/min]")
     ax.set_title(f"Fig. 10: {fd.title}")
-    ax.legend(loc="upper left", fontsize=7.5)
+    legend_below(ax, ncol=2)
     _footnote(fig, fd, skip=[r.label for r in fd.references if r.x_range])
     return _out(fig, path)
 
@@ -120,7 +120,7 @@ def plot_fig12(fd, path=None):
     ax.set_xlabel("spindle frequency f [Hz]")
     ax.set_ylabel("mean thrust [mN]")
     ax.set_title(f"Fig. 12: {fd.title}")
-    ax.legend(loc="upper left", fontsize=7.5)
+    legend_below(ax, ncol=2)
     _footnote(fig, fd, skip=[band.label] if band else [])
     return _out(fig, path)
 
@@ -139,7 +139,7 @@ def plot_fig15(fd, path=None):
     ax.set_xlabel("spindle frequency f [Hz]")
     ax.set_ylabel("thrust change [%]")
     ax.set_title(f"Fig. 15: {fd.title}")
-    ax.legend(loc="lower left", fontsize=7.5)
+    legend_below(ax, ncol=2)
     _footnote(fig, fd, skip=drawn)
     return _out(fig, path)
 
