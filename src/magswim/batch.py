@@ -10,10 +10,24 @@ compiled call (:func:`magswim.analysis.pipeline.solve_batch`: C_c rule when
 scalars), in parallel on numba threads.
 Designs that ask for the "reference" engine are solved one by one with
 :func:`magswim.simulate` (in a process pool when ``n_workers`` > 1).
+
+Every design field that differs between the designs is a coordinate along ``design``, named by
+its dotted path (``ds["drive.frequency"]``, with ``units``), so ``ds.swap_dims(design=
+"drive.frequency")`` or ``ds.where(ds["flap.length"] > 0.02)`` work; a name that differs is the
+coordinate ``design_name``.
+
+The ``ds.magswim`` accessor (registered by this module; :func:`simulate_many`,
+:func:`magswim.studies.sweep.sweep` and ``load_sweep`` return Datasets that have it) gives every
+variable and coordinate by a name that works as an attribute, dots replaced by underscores:
+``ds.magswim.drive_frequency`` is ``ds["drive.frequency"]``, ``ds.magswim.thrust_total_N`` is
+``ds["thrust_total_N"]``; ``ds.magswim["drive.frequency"]`` takes either spelling, and
+``ds.magswim.varied`` names the varied fields.
 """
 
 from __future__ import annotations
 
+import difflib
+import numbers
 import os
 from concurrent.futures import ProcessPoolExecutor
 from typing import Callable, Iterable, Sequence
@@ -122,10 +136,12 @@ def simulate_many(designs: Sequence[Design] | Iterable[Design], *, n_workers: in
                     done[0] += 1
                     if progress:
                         progress(done[0])
-    return results_to_dataset(results)
+    return results_to_dataset(results, designs)
 
 
-def results_to_dataset(results: list[tuple[dict, str, str]]) -> xr.Dataset:
+def results_to_dataset(results: list[tuple[dict, str, str]], designs: Sequence[Design] | None = None) -> xr.Dataset:
+    """The batch Dataset of ``(scalars, status, message)`` per design; with ``designs``, the
+    fields that differ between them are coordinates along ``design`` (see :func:`varied_fields`)."""
     n = len(results)
     data = {}
     for key, (unit, desc) in SCALARS.items():
@@ -136,4 +152,116 @@ def results_to_dataset(results: list[tuple[dict, str, str]]) -> xr.Dataset:
         data[key] = ("design", arr, {"units": unit, "long_name": desc})
     data["status"] = ("design", np.array([r[1] for r in results], dtype=object))
     data["message"] = ("design", np.array([r[2] for r in results], dtype=object))
-    return xr.Dataset(data, coords={"design": np.arange(n)})
+    coords = {"design": np.arange(n)}
+    for path, values in varied_fields(designs or []).items():
+        coords["design_name" if path == "name" else path] = ("design", *_coordinate(path, values))
+    return xr.Dataset(data, coords=coords)
+
+
+def varied_fields(designs: Sequence[Design]) -> dict[str, list]:
+    """Dotted path -> the values, one per design, of every design field that is not the same in
+    all ``designs`` (``"name"`` when the names differ)."""
+    from .design import SECTIONS
+
+    designs = list(designs)
+    out: dict[str, list] = {}
+    if len(designs) < 2:
+        return out
+    if any(d.name != designs[0].name for d in designs):
+        out["name"] = [d.name for d in designs]
+    for section, cls in SECTIONS.items():
+        secs = [getattr(d, section) for d in designs]
+        first = secs[0]
+        if all(s is first or s == first for s in secs):
+            continue
+        for key in cls.specs():
+            vals = [getattr(s, key) for s in secs]
+            if any(v != vals[0] for v in vals):
+                out[f"{section}.{key}"] = vals
+    return out
+
+
+def _coordinate(path: str, values: list) -> tuple[np.ndarray, dict]:
+    """Values (numbers when every value is one; text otherwise, e.g. 'auto') and attributes."""
+    if path == "name":
+        return np.array(values, dtype=object), {"long_name": "design name"}
+    from .design import spec_of
+
+    spec = spec_of(path)
+    attrs = {"units": spec.unit or "1", "long_name": spec.doc, "design_field": path}
+    real = [isinstance(v, numbers.Real) and not isinstance(v, bool) for v in values]
+    if all(real):
+        ints = spec.kind == "int" and all(isinstance(v, numbers.Integral) for v in values)
+        return np.array(values, dtype=np.int64 if ints else float), attrs
+    text = [v if isinstance(v, str) else repr(list(v) if isinstance(v, tuple) else v) for v in values]
+    return np.array(text, dtype=object), attrs
+
+
+# --------------------------------------------------------------------------- ds.magswim
+def attribute_name(name: str) -> str:
+    """The attribute spelling of a variable or coordinate name: dots become underscores."""
+    return str(name).replace(".", "_")
+
+
+@xr.register_dataset_accessor("magswim")
+class MagswimAccessor:
+    """``ds.magswim``: the variables and coordinates of a magswim Dataset by names that work as
+    attributes (and tab-complete): dots of a design-field path become underscores.
+
+    ``ds.magswim.drive_frequency`` is ``ds["drive.frequency"]``; ``ds.magswim.thrust_total_N`` is
+    ``ds["thrust_total_N"]``; ``ds.magswim["drive.frequency"]`` and
+    ``ds.magswim["drive_frequency"]`` both work. ``ds.magswim.varied``: the varied design fields
+    (coordinates with a ``design_field`` attribute); ``ds.magswim.names``: attribute name ->
+    variable name. The Dataset itself is unchanged: its names stay the dotted paths.
+    """
+
+    def __init__(self, ds: xr.Dataset):
+        self._ds = ds
+
+    @property
+    def names(self) -> dict[str, str]:
+        """Attribute name -> name in the Dataset, for every variable and coordinate (an exact
+        name wins over a spelling made by replacing dots)."""
+        out: dict[str, str] = {}
+        for name in [*self._ds.variables]:
+            out.setdefault(attribute_name(name), str(name))
+        for name in self._ds.variables:
+            if str(name).isidentifier():
+                out[str(name)] = str(name)
+        return out
+
+    @property
+    def varied(self) -> tuple[str, ...]:
+        """The varied design fields (dotted paths), in the Dataset's order."""
+        return tuple(str(k) for k, v in self._ds.coords.items() if "design_field" in v.attrs)
+
+    def __getitem__(self, key: str) -> xr.DataArray:
+        if key in self._ds.variables:
+            return self._ds[key]
+        names = self.names
+        if key in names:
+            return self._ds[names[key]]
+        raise KeyError(self._unknown(key))
+
+    def __getattr__(self, name: str) -> xr.DataArray:
+        if name.startswith("_"):
+            raise AttributeError(name)
+        names = self.names
+        if name in names:
+            return self._ds[names[name]]
+        raise AttributeError(self._unknown(name))
+
+    def _unknown(self, key: str) -> str:
+        names = self.names
+        low = str(key).lower()
+        close = [k for k in names if low and low in k.lower()]
+        close += [k for k in difflib.get_close_matches(str(key), list(names), n=3, cutoff=0.5) if k not in close]
+        msg = f"this Dataset has no variable or coordinate {key!r}"
+        msg += ("; did you mean " + ", ".join(repr(k) for k in close[:4]) + "?") if close else "."
+        return msg + " All names: ds.magswim.names (or list(ds.variables))"
+
+    def __dir__(self):
+        return sorted(set(super().__dir__()) | set(self.names))
+
+
+__all__ = ["MagswimAccessor", "attribute_name", "results_to_dataset", "simulate_many", "varied_fields"]

@@ -7,6 +7,7 @@ keys of ``magswim simulate --json``, and attributes of the saved netCDF file.
 
 from __future__ import annotations
 
+import difflib
 import io
 import json
 from pathlib import Path
@@ -21,10 +22,30 @@ from .errors import MagswimError
 
 
 class SimulationResult:
-    """Design, scalar outputs (SI, named with their unit), status and message, solver record,
-    and the window's time series (``timeseries``, an xarray.Dataset built when first used).
+    """One simulation of one design: what :func:`magswim.simulate` returns.
+
+    Attributes:
+
+    * ``design``: the :class:`~magswim.design.Design` solved (after any overrides);
+    * ``scalars``: every scalar output, ``{name: value}``, SI, each name ending in its unit
+      (``thrust_per_flap_N``, ``energy_per_revolution_per_flap_J``, ``amplitude_m``; names, units
+      and meanings in :data:`magswim.analysis.outputs.SCALARS`). Each is also an attribute:
+      ``result.thrust_per_flap_N`` (tab completion lists them);
+    * ``status``: ``"ok"``, ``"not_periodic"``, ``"penetrated"``, ``"stopped"``, ``"failed"``
+      or ``"budget"``; ``ok`` is ``status == "ok"``; ``message`` says why when not ok;
+    * ``steady_state_reached``; ``solver``: engine, method, step and event counts, wall time;
+    * ``timeseries``: the steady window as an ``xarray.Dataset`` over ``time`` (built when first
+      used; empty for a failed run).
+
+    In a notebook a result shows as a short table of its scalars with units; ``result.plot()``
+    draws the flap dynamics (``kind="torque"``: the torques and the absorbed power), and
+    ``to_netcdf``/``to_csv``/``to_json``/``to_dict`` export it (:func:`load_result` reads the
+    files back).
 
     ``timeseries`` may be given as a Dataset or as a function that returns one."""
+
+    #: the scalars the short text form shows (when computed), in this order
+    SUMMARY = ("thrust_per_flap_N", "energy_per_revolution_per_flap_J", "beats_per_minute", "amplitude_m")
 
     def __init__(self, design: Design, scalars: dict[str, float], timeseries: Any, status: str, message: str,
                  steady_state_reached: bool, solver: dict[str, Any] | None = None):
@@ -42,14 +63,89 @@ class SimulationResult:
             self._timeseries = self._timeseries()
         return self._timeseries
 
-    def __getattr__(self, name):
-        scalars = self.__dict__.get("scalars", {})
+    # ------------------------------------------------------------ scalars as attributes
+    def __getattr__(self, name: str):
+        # only called when normal look-up fails; private and dunder names (pickle, copy, IPython
+        # probes) are never scalars, and an object being unpickled has no ``scalars`` yet
+        if name.startswith("_"):
+            raise AttributeError(name)
+        scalars = self.__dict__.get("scalars")
+        if scalars is None:
+            raise AttributeError(name)
         if name in scalars:
             return scalars[name]
-        raise AttributeError(name)
+        raise AttributeError(self._missing(name, scalars))
+
+    def _missing(self, name: str, scalars: dict) -> str:
+        from .analysis.outputs import SCALARS
+
+        if name in SCALARS:
+            return (f"{name!r} was not computed for this result (status {self.status!r}: {self.message or 'no message'}); "
+                    "the computed scalars are in result.scalars")
+        known = list(dict.fromkeys([*scalars, *SCALARS]))
+        low = name.lower()
+        close = [k for k in known if low and low in k.lower()]
+        close += [k for k in difflib.get_close_matches(name, known, n=3, cutoff=0.5) if k not in close]
+        msg = f"{type(self).__name__!r} object has no attribute {name!r}"
+        msg += ("; did you mean " + ", ".join(repr(k) for k in close[:4]) + "?") if close else "."
+        return msg + (" Every scalar output is a key of result.scalars (names, units and meanings: "
+                      "magswim.analysis.outputs.SCALARS)")
+
+    def __dir__(self):
+        return sorted(set(super().__dir__()) | set(self.__dict__.get("scalars") or ()))
+
+    # ------------------------------------------------------------ display
+    def _frequency(self) -> float:
+        return float(self.scalars.get("frequency_Hz", self.design.drive.frequency))
 
     def __repr__(self) -> str:
-        return f"SimulationResult({self.design.name!r}, status={self.status!r}, {len(self.scalars)} scalars)"
+        from .analysis.outputs import OUTPUTS
+        from .units import pretty
+
+        name = self.design.name if len(self.design.name) <= 60 else self.design.name[:57] + "..."
+        head = f"SimulationResult({name!r}, status={self.status!r}, f={self._frequency():g} Hz)"
+        units = {o.name: (o.unit, o.display or o.unit) for o in OUTPUTS}
+        parts = []
+        for k in self.SUMMARY:
+            if k in self.scalars:
+                unit, display = units[k]
+                parts.append(f"{k}={pretty(float(self.scalars[k]), '' if unit == '1' else unit, display)}")
+        if not parts:
+            msg = self.message if len(self.message) <= 150 else self.message[:147] + "..."
+            return head + (f"\n  {msg}" if msg else "")
+        return head + "\n  " + ", ".join(parts) + f"  [{len(self.scalars)} scalars: .scalars]"
+
+    def _repr_html_(self) -> str:
+        from html import escape
+
+        from .analysis.outputs import SCALARS
+
+        rows = []
+        for k, v in self.scalars.items():
+            unit, desc = SCALARS.get(k, ("", ""))
+            val = f"{v:.6g}" if isinstance(v, (float, np.floating)) else str(v)
+            rows.append(f"<tr><td><code>{escape(k)}</code></td><td style='text-align:right'>{escape(val)}</td>"
+                        f"<td>{escape(unit)}</td><td style='text-align:left'>{escape(desc)}</td></tr>")
+        msg = f"<br><small>{escape(self.message)}</small>" if self.message else ""
+        table = ("<table><thead><tr><th>scalar</th><th>value</th><th>unit</th><th>meaning</th></tr></thead>"
+                 f"<tbody>{''.join(rows)}</tbody></table>") if rows else ""
+        return (f"<div><b>SimulationResult</b> <code>{escape(self.design.name)}</code>: "
+                f"<b>{escape(self.status)}</b> at f = {self._frequency():g} Hz{msg}{table}</div>")
+
+    def plot(self, kind: str = "dynamics", path: str | Path | None = None):
+        """Plot the steady window with :mod:`magswim.viz.plots` (matplotlib, imported here).
+
+        ``kind="dynamics"``: deflection and the four forces (paper Fig. 6); ``"torque"``: the MR
+        torques and the absorbed power (Figs. 7, 8). Returns the figure, or with ``path`` saves it
+        there and returns the path."""
+        kinds = ("dynamics", "torque")
+        if kind not in kinds:
+            raise MagswimError(f"plot kind: must be one of {', '.join(repr(k) for k in kinds)}; instead received {kind!r}")
+        if "time" not in self.timeseries.dims:
+            raise MagswimError(f"{self.design.name}: no time series to plot ({self.status}: {self.message})")
+        from .viz import plots
+
+        return (plots.plot_dynamics if kind == "dynamics" else plots.plot_torque)(self, path)
 
     @property
     def ok(self) -> bool:

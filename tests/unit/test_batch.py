@@ -88,3 +88,50 @@ def test_contact_stepper_selects_the_step_sequence(prototype):
     assert dp.solver["nsteps"] == ref.solver["nsteps"]
     assert ra.solver["nsteps"] < 0.7 * ref.solver["nsteps"]
     assert "Radau" in ra.solver["method"] and "Radau" not in dp.solver["method"]
+
+
+# ------------------------------------------------------------------ varied fields as coordinates, ds.magswim
+def test_varied_fields_are_coordinates_with_an_attribute_accessor(prototype, tmp_path):
+    import xarray as xr
+
+    base = prototype.with_changes({"solver.engine": "fast", "contact.damping": 4.22})
+    designs = [base.with_changes({"drive.frequency": 4.0, "name": "a"}),
+               base.with_changes({"drive.frequency": 5.0, "contact.damping": 3.0, "name": "b"})]
+    ds = simulate_many(designs, n_workers=1)
+    assert ds["drive.frequency"].dims == ("design",) and "drive.frequency" in ds.coords
+    assert ds["drive.frequency"].values.tolist() == [4.0, 5.0] and ds["drive.frequency"].attrs["units"] == "Hz"
+    assert ds["contact.damping"].values.tolist() == [4.22, 3.0]
+    assert ds["design_name"].values.tolist() == ["a", "b"]
+    assert "flap.length" not in ds.coords  # only what differs
+    assert ds["frequency_Hz"].values.tolist() == ds["drive.frequency"].values.tolist()
+    # the accessor: same objects as the dotted names, names that work as attributes
+    xr.testing.assert_identical(ds.magswim.drive_frequency, ds["drive.frequency"])
+    xr.testing.assert_identical(ds.magswim["drive.frequency"], ds["drive.frequency"])
+    xr.testing.assert_identical(ds.magswim["contact_damping"], ds["contact.damping"])
+    xr.testing.assert_identical(ds.magswim.thrust_per_flap_N, ds["thrust_per_flap_N"])
+    assert ds.magswim.varied == ("drive.frequency", "contact.damping")
+    assert {"drive_frequency", "contact_damping", "thrust_total_N", "status"} <= set(dir(ds.magswim))
+    with pytest.raises(AttributeError, match="drive_frequency"):
+        ds.magswim.drive_freq
+    with pytest.raises(KeyError, match="ds.magswim.names"):
+        ds.magswim["nothing.here"]
+    # the variables are unchanged and the Dataset still writes and reads back
+    assert set(SCALARS) | {"status", "message"} == set(ds.data_vars)
+    ds.to_netcdf(tmp_path / "b.nc")
+    back = xr.load_dataset(tmp_path / "b.nc")
+    assert back["drive.frequency"].values.tolist() == [4.0, 5.0] and "drive.frequency" in back.coords
+
+
+def test_varied_fields_of_other_kinds():
+    from magswim import Design
+    from magswim.batch import results_to_dataset, varied_fields
+
+    a = Design()
+    designs = [a, a.with_changes({"solver.engine": "reference", "body.n_flaps": 3, "contact.damping": 2.0})]
+    assert set(varied_fields(designs)) == {"solver.engine", "body.n_flaps", "contact.damping"}
+    assert varied_fields(designs[:1]) == {} and varied_fields([a, a]) == {}
+    ds = results_to_dataset([({}, "failed", "x"), ({}, "failed", "y")], designs)
+    assert ds["solver.engine"].values.tolist() == ["fast", "reference"]
+    assert ds["body.n_flaps"].dtype.kind == "i" and ds["body.n_flaps"].values.tolist() == [a.body.n_flaps, 3]
+    assert ds["contact.damping"].values.tolist() == [str(a.contact.damping), "2.0"]  # 'auto' and a number: text
+    assert ds.magswim.body_n_flaps.values.tolist() == [a.body.n_flaps, 3]

@@ -342,7 +342,7 @@ def test_cli_sweep_writes_the_file(tmp_path, base):
     (["--vary", "drive.freq=2,3"], "did you mean"),
     (["--vary", "drive.frequency=2Hz:3Hz:0"], "non-zero step"),
     (["--sample", "lhs:4"], "--range"),
-    (["--vary", "drive.frequency=5,6", "--out", "x.csv"], ".nc"),
+    (["--vary", "drive.frequency=5,6", "--out", "x.txt"], ".nc"),  # .csv is an output now (test_cli_sweep_writes_csv)
 ])
 def test_cli_bad_specs_exit_2(tmp_path, args, words):
     r = _cli(["sweep", str(EXAMPLE), *args])
@@ -366,3 +366,159 @@ def test_chunk_size_rule():
     assert S.default_chunk_size(10_000) == 500
     assert S.default_chunk_size(10_000_000) == 1024
 
+
+
+# ------------------------------------------------------------------ CSV export, Zarr metadata, ds.magswim
+def _csv_table(path):
+    """(header, rows) of a sweep CSV read with the csv module ('#' lines skipped)."""
+    import csv
+
+    with open(path, encoding="utf-8", newline="") as fh:
+        rows = list(csv.reader(line for line in fh if not line.startswith("#")))
+    return rows[0], rows[1:]
+
+
+def test_csv_output_round_trips_to_full_precision(tmp_path, base, monkeypatch):
+    import pandas as pd
+
+    vary = ["drive.frequency=4Hz,5Hz", "flap.length=18mm,20mm"]  # the 18 mm points are invalid
+    ref = S.sweep(base, vary=vary, out=tmp_path / "s.nc", n_workers=1)
+    out = tmp_path / "s.csv"
+    ds = S.sweep(base, vary=vary, out=out, n_workers=1, chunk_size=3)
+    assert out.is_file() and not S.partial_dir(out).exists() and not list(tmp_path.glob(".tmp-*"))
+    nc = xr.load_dataset(tmp_path / "s.nc")
+    header, rows = _csv_table(out)
+    assert len(rows) == 4 == nc.sizes["drive.frequency"] * nc.sizes["flap.length"]
+    assert header[:2] == ["drive.frequency [Hz]", "flap.length [m]"]
+    assert header[-2:] == ["status", "message"]
+    assert [f"{k} [{u}]" for k, (u, _d) in SCALARS.items()] == header[2:-2]
+    col = {h.split(" [")[0]: [r[j] for r in rows] for j, h in enumerate(header)}
+    grid = nc.stack(point=("drive.frequency", "flap.length"))  # C order: the last field fastest
+    assert [float(v) for v in col["drive.frequency"]] == grid["drive.frequency"].values.tolist()
+    assert [float(v) for v in col["flap.length"]] == grid["flap.length"].values.tolist()
+    for k in SCALARS:
+        np.testing.assert_array_equal(np.array(col[k], dtype=float), grid[k].values)  # every digit, NaN as NaN
+    assert col["status"] == grid["status"].values.tolist()
+    assert col["message"] == grid["message"].values.tolist()  # messages hold commas and quotes
+    assert sum(s == "invalid" for s in col["status"]) == 2
+    # pandas reads it as it is, and load_sweep gives back the netCDF's Dataset
+    df = pd.read_csv(out, comment="#")
+    assert df.shape == (4, len(header))
+    np.testing.assert_array_equal(df["thrust_per_flap_N [N]"].to_numpy(), grid["thrust_per_flap_N"].values)
+    xr.testing.assert_identical(S.load_sweep(out), nc)
+    xr.testing.assert_identical(ds, ref)
+    # a finished CSV is recognised by its hash: a rerun computes nothing, another sweep is refused
+    monkeypatch.setattr(S, "solve_chunk", lambda *a, **k: pytest.fail("recomputed a finished sweep"))
+    xr.testing.assert_identical(S.sweep(base, vary=vary, out=out, n_workers=1), nc)
+    with pytest.raises(SweepError, match="different sweep"):
+        S.sweep(base, vary=["drive.frequency=4Hz,6Hz"], out=out, n_workers=1)
+
+
+def test_csv_sweep_resumes_and_a_failed_write_leaves_no_temporary(tmp_path, base, monkeypatch):
+    from magswim.outpaths import OutputPathError
+
+    vary = ["drive.frequency=4Hz:5.5Hz:0.5Hz"]  # 4 points
+    ref = S.sweep(base, vary=vary, n_workers=1)
+    out = tmp_path / "r.csv"
+    real = S.solve_chunk
+    calls = []
+
+    def dying(design, changes, *a, **kw):
+        if len(calls) == 2:
+            raise _Killed
+        calls.append(len(changes))
+        return real(design, changes, *a, **kw)
+
+    monkeypatch.setattr(S, "solve_chunk", dying)
+    with pytest.raises(_Killed):
+        S.sweep(base, vary=vary, out=out, n_workers=1, chunk_size=1)
+    assert not out.exists() and len(list(S.partial_dir(out).glob("chunk-*.npz"))) == 2
+    solved = []
+
+    def counting(design, changes, *a, **kw):
+        solved.append(len(changes))
+        return real(design, changes, *a, **kw)
+
+    def full_disk(ds, fh):
+        fh.write("# half a file")
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(S, "solve_chunk", counting)
+    monkeypatch.setattr(S, "write_csv", full_disk)
+    with pytest.raises(OutputPathError, match="No space left"):
+        S.sweep(base, vary=vary, out=out, n_workers=1, chunk_size=1)
+    assert sum(solved) == 2  # only the missing points
+    assert not out.exists() and not list(tmp_path.glob(".tmp-*"))
+    assert len(list(S.partial_dir(out).glob("chunk-*.npz"))) == 4  # kept for the rerun
+    monkeypatch.undo()
+    monkeypatch.setattr(S, "solve_chunk", lambda *a, **k: pytest.fail("recomputed saved chunks"))
+    ds = S.sweep(base, vary=vary, out=out, n_workers=1, chunk_size=1)
+    assert not S.partial_dir(out).exists()
+    xr.testing.assert_identical(ds, ref)
+    back = S.load_sweep(out)
+    for k in SCALARS:
+        np.testing.assert_array_equal(back[k].values, ref[k].values)
+    assert back["status"].values.tolist() == ref["status"].values.tolist()
+
+
+def test_csv_of_a_sampling_plan(tmp_path, base):
+    out = tmp_path / "l.csv"
+    ds = S.sweep(base, sample="lhs:2", ranges=["drive.frequency=4Hz:6Hz"], seed=3, out=out, n_workers=1)
+    header, rows = _csv_table(out)
+    assert header[:2] == ["sample", "drive.frequency [Hz]"] and len(rows) == 2
+    assert [float(r[1]) for r in rows] == ds["drive.frequency"].values.tolist()
+    xr.testing.assert_identical(S.load_sweep(out), ds)
+
+
+def test_zarr_store_has_consolidated_metadata_and_old_stores_still_load(tmp_path, base):
+    import warnings
+
+    out = tmp_path / "s.zarr"
+    ds = S.sweep(base, vary=["drive.frequency=5"], out=out, n_workers=1)
+    if (out / "zarr.json").exists():  # Zarr format 3: the consolidated metadata lives in the root zarr.json
+        meta = json.loads((out / "zarr.json").read_text())
+        assert meta.get("consolidated_metadata") and meta["consolidated_metadata"]["metadata"]
+    else:  # Zarr format 2
+        assert (out / ".zmetadata").is_file()
+    back = S.load_sweep(out)
+    np.testing.assert_array_equal(back["thrust_per_flap_N"], ds["thrust_per_flap_N"])
+    old = tmp_path / "old.zarr"  # written without consolidated metadata, as magswim did before
+    enc = back.drop_encoding()
+    for k in ("status", "message"):
+        enc[k] = enc[k].astype(str)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        enc.to_zarr(old, mode="w", consolidated=False)
+    assert not (old / ".zmetadata").exists()
+    xr.testing.assert_identical(S.load_sweep(old), back)
+
+
+def test_accessor_gives_the_varied_fields_as_attributes(small_grid):
+    ds = small_grid
+    assert ds.magswim.varied == ("drive.frequency", "flap.length")
+    xr.testing.assert_identical(ds.magswim.drive_frequency, ds["drive.frequency"])
+    xr.testing.assert_identical(ds.magswim.flap_length, ds["flap.length"])
+    xr.testing.assert_identical(ds.magswim["flap.length"], ds["flap.length"])
+    xr.testing.assert_identical(ds.magswim.thrust_total_N, ds["thrust_total_N"])
+    assert {"drive_frequency", "flap_length", "beats_per_minute"} <= set(dir(ds.magswim))
+    assert ds.magswim.names["drive_frequency"] == "drive.frequency"
+
+
+def test_output_suffixes(tmp_path):
+    for name in ("a.nc", "a.zarr", "a.csv"):
+        assert S.check_output(tmp_path / name).suffix in S.SUFFIXES
+    with pytest.raises(SweepError, match=r"\.nc.*\.zarr.*\.csv"):
+        S.check_output("a.txt")
+
+
+def test_cli_sweep_writes_csv(tmp_path, base):
+    design = tmp_path / "d.toml"
+    save_design(base, design)
+    out = tmp_path / "c.csv"
+    r = _cli(["sweep", str(design), "--vary", "drive.frequency=5Hz", "--out", str(out), "--workers", "1"])
+    assert r.exit_code == 0, r.output
+    assert f"wrote {out}" in " ".join(r.output.split())
+    header, rows = _csv_table(out)
+    assert header[0] == "drive.frequency [Hz]" and len(rows) == 1 and rows[0][header.index("status")] == "ok"
+    help_text = _cli(["sweep", "--help"]).output
+    assert ".csv" in help_text

@@ -21,10 +21,17 @@ whether the run was interrupted or not.
 
 A point whose design is invalid (e.g. a flap shorter than its magnet position) gets
 status ``"invalid"`` and the error as its message; it does not stop the sweep.
+
+Outputs: ``.nc`` (netCDF), ``.zarr`` (a Zarr store with consolidated metadata) or ``.csv`` (one
+row per point: the varied fields, then every scalar, with units in the headers, then status and
+message; the Dataset's attributes as ``#`` lines above the header; read it with
+``pandas.read_csv(path, comment="#")`` or :func:`load_sweep`). Every Dataset returned has the
+``ds.magswim`` accessor of :mod:`magswim.batch` (``ds.magswim.drive_frequency``).
 """
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import os
@@ -36,6 +43,7 @@ from typing import Callable, Sequence
 import numpy as np
 import xarray as xr
 
+from .. import batch as _batch  # noqa: F401  (registers the ds.magswim accessor)
 from ..analysis.outputs import SCALARS
 from ..design import Design, load_design
 from ..design.io import design_to_toml
@@ -45,6 +53,8 @@ from .plans import Plan, SweepError, plan_from_options, spec_hash
 
 FORMAT = 1
 STATUS_INVALID = "invalid"
+#: output suffixes: netCDF, Zarr store, CSV table (one row per point)
+SUFFIXES = (".nc", ".zarr", ".csv")
 
 Progress = Callable[[int, int], None]
 
@@ -201,11 +211,12 @@ def _atomic_write(path: Path, data: bytes) -> None:
 
 
 def check_output(out: str | Path) -> Path:
-    """``out`` as a Path, checked before any point is computed: it ends in ``.nc`` or ``.zarr``,
-    does not name a folder (``.nc``) or a file (``.zarr``), and its folder can be written."""
+    """``out`` as a Path, checked before any point is computed: it ends in ``.nc``, ``.zarr`` or
+    ``.csv``, does not name a folder (``.nc``, ``.csv``) or a file (``.zarr``), and its folder can
+    be written."""
     out = Path(out)
-    if out.suffix not in (".nc", ".zarr"):
-        raise SweepError("--out", str(out), "a path ending in .nc (netCDF) or .zarr (Zarr)")
+    if out.suffix not in SUFFIXES:
+        raise SweepError("--out", str(out), "a path ending in .nc (netCDF), .zarr (Zarr) or .csv (one row per point)")
     output_file(out, "--out", folder_ok=out.suffix == ".zarr")
     part = partial_dir(out)
     if part.exists() and not part.is_dir():
@@ -299,9 +310,15 @@ def _write_tmp_then_rename(ds: xr.Dataset, out: Path, tmp: Path) -> None:
             enc[k] = enc[k].astype(str)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            enc.to_zarr(tmp, mode="w", consolidated=False)
+            enc.to_zarr(tmp, mode="w", consolidated=True)
         if out.exists():
             shutil.rmtree(out)
+        os.replace(tmp, out)
+    elif out.suffix == ".csv":
+        with open(tmp, "w", encoding="utf-8", newline="") as fh:
+            write_csv(ds, fh)
+            fh.flush()
+            os.fsync(fh.fileno())
         os.replace(tmp, out)
     else:
         ds.to_netcdf(tmp)
@@ -309,15 +326,119 @@ def _write_tmp_then_rename(ds: xr.Dataset, out: Path, tmp: Path) -> None:
 
 
 def load_sweep(path: str | Path) -> xr.Dataset:
-    """Read a sweep written by :func:`sweep` (``.nc`` or ``.zarr``) into memory."""
+    """Read a sweep written by :func:`sweep` (``.nc``, ``.zarr`` or ``.csv``) into memory.
+
+    A Zarr store is opened by its consolidated metadata (a store written without it, by an older
+    magswim, is read as it is); a CSV file is turned back into the sweep's Dataset."""
     path = Path(path)
     if path.suffix == ".zarr":
         import warnings
 
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            return xr.open_zarr(path, consolidated=False).load()
+            try:
+                return xr.open_zarr(path, consolidated=True).load()
+            except (KeyError, ValueError, FileNotFoundError):  # no consolidated metadata
+                return xr.open_zarr(path, consolidated=False).load()
+    if path.suffix == ".csv":
+        return read_csv(path)
     return xr.load_dataset(path)
+
+
+# --------------------------------------------------------------------------- CSV
+_CSV_TEXT = ("status", "message")
+
+
+def _header(name: str, units: str | None) -> str:
+    return f"{name} [{units}]" if units else name
+
+
+def _csv_columns(ds: xr.Dataset) -> list[tuple[str, str]]:
+    """(variable, header) of every column, in order: the sample index (sample plans), the varied
+    fields, every scalar, status, message."""
+    plan = json.loads(ds.attrs["sweep_plan"])
+    paths = [a["path"] for a in plan["axes"]] if plan["kind"] == "grid" else [r["path"] for r in plan["ranges"]]
+    cols = [("sample", "sample")] if plan["kind"] == "sample" else []
+    cols += [(p, _header(p, ds[p].attrs.get("units"))) for p in paths]
+    cols += [(k, _header(k, u)) for k, (u, _d) in SCALARS.items()]
+    cols += [(k, k) for k in _CSV_TEXT]
+    return cols
+
+
+def _cell(v):
+    if isinstance(v, (bool, np.bool_)):
+        return int(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return float(v)  # written by csv as repr(): every digit, read back to the same float
+    return str(v)
+
+
+def write_csv(ds: xr.Dataset, fh) -> None:
+    """Write a sweep Dataset to the text stream ``fh`` as CSV, one row per point in the order of
+    the flat index (grid: the last field varies fastest): ``# key = <JSON>`` lines holding the
+    attributes, a header (units in brackets: ``drive.frequency [Hz]``), then the rows (numbers in
+    full precision, text quoted)."""
+    cols = _csv_columns(ds)
+    fh.write("# magswim sweep, one row per point; all values SI; read with pandas.read_csv(path, comment='#') "
+             "or magswim.studies.sweep.load_sweep(path)\n")
+    for k, v in ds.attrs.items():
+        fh.write(f"# {k} = {json.dumps(_cell(v))}\n")
+    w = csv.writer(fh, quoting=csv.QUOTE_NONNUMERIC, lineterminator="\n")
+    w.writerow([h for _k, h in cols])
+    dims = tuple(ds["status"].dims)
+    shape = tuple(ds.sizes[d] for d in dims)
+    flat = {}
+    grid_index = np.unravel_index(np.arange(int(np.prod(shape, dtype=np.int64))), shape) if shape else ()
+    for k, _h in cols:
+        da = ds[k]
+        if da.dims == dims:
+            flat[k] = da.values.reshape(-1)
+        else:  # a grid axis: its value at every point
+            flat[k] = np.asarray(da.values)[grid_index[dims.index(da.dims[0])]]
+    n = len(flat["status"])
+    for i in range(n):
+        w.writerow([_cell(flat[k][i]) for k, _h in cols])
+
+
+def read_csv(path: str | Path) -> xr.Dataset:
+    """The sweep Dataset of a CSV file written by :func:`write_csv` (equal to the netCDF's)."""
+    from ..design import design_from_mapping
+    from .plans import Plan
+    import tomllib
+
+    path = Path(path)
+    attrs: dict = {}
+    with open(path, encoding="utf-8", newline="") as fh:
+        lines = []
+        for line in fh:
+            if not line.startswith("#"):
+                lines.append(line)
+                break
+            key, eq, value = line[2:].rstrip("\n").partition(" = ")
+            if eq:
+                attrs[key] = json.loads(value)
+        rows = list(csv.reader([*lines, *fh]))
+    if "sweep_plan" not in attrs or "design_toml" not in attrs or not rows:
+        raise SweepError("sweep file", str(path), "a CSV file written by magswim sweep (attributes as '# key = value' lines)")
+    plan = Plan.from_dict(json.loads(attrs["sweep_plan"]))
+    base = design_from_mapping(tomllib.loads(attrs["design_toml"]))
+    header, body = rows[0], rows[1:]
+    names = [h.split(" [", 1)[0] for h in header]
+    if len(body) != plan.n_points or any(len(r) != len(header) for r in body) or not set(SCALARS) <= set(names):
+        raise SweepError("sweep file", str(path), f"a CSV file of {plan.n_points} points with every scalar",
+                         "it is incomplete or was edited")
+    col = {n: [r[j] for r in body] for j, n in enumerate(names)}
+    vals = {k: np.array(col[k], dtype=float) for k in SCALARS}
+    vals["status"] = np.array(col["status"], dtype=str)
+    vals["message"] = np.array(col["message"], dtype=str)
+    ds = assemble(base, plan, [(np.arange(plan.n_points), vals)], str(attrs.get("sweep_hash", "")))
+    if plan.kind == "sample":  # the values as written (they are the plan's, to the last digit)
+        for p in plan.paths:
+            ds = ds.assign_coords({p: ("sample", np.array(col[p], dtype=float).astype(ds[p].dtype), ds[p].attrs)})
+    ds.attrs = attrs
+    return ds
 
 
 # --------------------------------------------------------------------------- driver
@@ -332,8 +453,8 @@ def sweep(design: Design | str | Path, plan: Plan | None = None, *, vary: Sequen
     ``"path=start:stop:step"`` / ``"path=a,b,c"``) or ``sample="lhs:200"`` with ``ranges``
     (``"path=lo:hi"``) and ``seed``. ``magnet_at_tip``: keep the flap magnet at the free end
     (``flap.magnet_position = flap.length - magnets.length/2``) at every point.
-    ``out``: ``.nc`` (netCDF) or ``.zarr``; results go to ``<out>.partial/`` chunk by chunk and
-    a rerun resumes. ``restart``: discard a partial sweep of a different command.
+    ``out``: ``.nc`` (netCDF), ``.zarr`` or ``.csv`` (one row per point, see :func:`write_csv`);
+    results go to ``<out>.partial/`` chunk by chunk and a rerun resumes. ``restart``: discard a partial sweep of a different command.
     ``overwrite``: replace an existing ``out`` made by a different command.
     ``chunk_size``: points per chunk (default :func:`default_chunk_size`).
     ``n_workers``: local processes (default all cores). ``client``: a ``distributed.Client``
@@ -452,4 +573,5 @@ def _run_dask(design, plan, chunks, samples, store, client, n_done, total, progr
             client.close()
 
 
-__all__ = ["assemble", "check_output", "default_chunk_size", "load_sweep", "partial_dir", "solve_chunk", "sweep"]
+__all__ = ["SUFFIXES", "assemble", "check_output", "default_chunk_size", "load_sweep", "partial_dir", "read_csv",
+           "solve_chunk", "sweep", "write_csv"]
