@@ -96,7 +96,7 @@ def main(out=ROOT / "docs" / "validation.md"):
         "- Energy: the paper's 1.16 mJ at 4 Hz lies between magswim's moving-flap energy per flap and its",
         "  frozen-flap energy per flap; for the robot magswim predicts about twice the measured 1 mJ.",
         "  The paper does not say which of these its number is, nor the rotor-magnet radius and the rest",
-        "  position it used (magswim's defaults are in `docs/` and PAPER_PARAMETERS.md).",
+        "  position it used (magswim's values: [the parameter table](model.md#parameters-of-the-paper-prototype)).",
         "- The 25% longer flap gains less thrust in magswim than the paper's ~20%, and loses it from a",
         "  lower frequency; the trend (gain at low f, strong loss at high f) is the paper's.",
         "- The dipole fit of ideal cuboid magnets gives a larger m~ than the paper's fit of the",
