@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING
 
-from .errors import DesignError, DesignFileError, MagswimError, MagswimWarning, SimulationError
+from .errors import DesignError, DesignFileError, MagswimError, MagswimNote, MagswimWarning, SimulationError
 
 __version__ = "0.1.0"
 
@@ -31,7 +31,7 @@ _LAZY = {
 }
 
 __all__ = [
-    "Design", "DesignError", "DesignFileError", "MagswimError", "MagswimWarning", "SimulationError",
+    "Design", "DesignError", "DesignFileError", "MagswimError", "MagswimNote", "MagswimWarning", "SimulationError",
     "SimulationResult", "load_design", "loads_design", "load_result", "save_design", "simulate", "update_design_file", "__version__",
 ]
 

@@ -80,7 +80,7 @@ def _finish(result, design_file: Optional[Path], write: bool, report: Path, stem
 
 @calibrate.command("magnet")
 def magnet_cmd(
-    data: Path = typer.Argument(..., help="CSV of repulsion force against centre distance, header e.g. 'distance [mm],force [N]'"),
+    data: Path = typer.Argument(..., help="CSV of repulsion force against centre distance, header e.g. 'distance \\[mm],force \\[N]'"),
     design_file: Optional[Path] = typer.Option(None, "--design", "-d", help="design TOML file (sets the default --min-distance to its delta*)"),
     write: bool = typer.Option(False, "--write", help="write magnets.dipole_moment into the design file (needs --design)"),
     min_distance: Optional[str] = typer.Option(None, "--min-distance", help="fit only delta >= this, e.g. 3.2mm (default: the design's rotor.closest_distance, else the paper's 3.2 mm)"),
@@ -130,7 +130,9 @@ def drag_cmd(
             raise CalibrationError(f"--bracket: must be two numbers lo,hi (e.g. 0.05,3); instead received {bracket!r}")
         _compile_notice(engine or design.solver.engine)
         _out, err = _consoles()
-        with err.status("solving the model for C_d..."):
+        from .cli import status
+
+        with status("solving the model for C_d..."):
             cal = calibrate_drag(design, frequency, amplitude, measured=measured, bracket=br,
                                  amplitude_uncertainty=uncertainty, engine=engine)
         _finish(cal, design_file, write, report, "drag_calibration")
@@ -203,8 +205,9 @@ def magnet_table_cmd(
                                    other_size=other_size, other_remanence=other_remanence, cells=cells)
     except MagswimError as exc:
         _fail(exc)
+    existed = out.exists()
     table.to_csv(out)
-    _say(f"wrote {out}: {table.distance.size} distances, "
+    _say(f"{'replaced' if existed else 'wrote'} {out}: {table.distance.size} distances, "
                       f"{table.distance[0] * 1e3:g}-{table.distance[-1] * 1e3:g} mm, mesh {table.meshing}, "
                       f"mesh error estimate {table.mesh_error:.2g}")
     if plot:

@@ -8,8 +8,13 @@ class MagswimError(Exception):
 
 
 class MagswimWarning(UserWarning):
-    """Something the user should know, that does not stop the work (e.g. tables a design file
-    left out, which take their defaults)."""
+    """Something the user should know, that does not stop the work (e.g. a value outside the
+    plausible range of its field)."""
+
+
+class MagswimNote(MagswimWarning):
+    """A lighter warning: what magswim assumed for the user (e.g. the tables a design file left
+    out, which take their defaults)."""
 
 
 #: the most characters of a received value an error message quotes

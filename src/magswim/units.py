@@ -67,7 +67,8 @@ def parse_quantity(value, si_unit: str, field: str, example: str | None = None) 
     from .errors import DesignError
 
     example = example or (f"a number in {si_unit}" if si_unit else "a number")
-    allowed = f"{dimension_name(si_unit)} (e.g. '{example}', or a plain number in {si_unit or 'SI'})"
+    allowed = (f"{dimension_name(si_unit)} (e.g. '{example}'; a plain number is read in SI units, {si_unit})"
+               if si_unit else f"{dimension_name(si_unit)} (e.g. '{example}')")
     if isinstance(value, bool):
         raise DesignError(field, value, allowed)
     if isinstance(value, numbers.Real):
@@ -93,6 +94,21 @@ def parse_quantity(value, si_unit: str, field: str, example: str | None = None) 
     if not math.isfinite(out):
         raise DesignError(field, value, "a finite number (not NaN or infinity)")
     return out
+
+
+def plain_number_hint(raw, si_unit: str, display: str) -> str:
+    """For a value given as a plain number (a number, or a string without a unit): the reminder
+    that it was read in SI units, with the spelling that would give ``display``; else ''."""
+    plain = isinstance(raw, numbers.Real) and not isinstance(raw, bool)
+    if isinstance(raw, str):
+        try:
+            float(raw.strip())
+            plain = True
+        except ValueError:
+            plain = False
+    if not plain or not si_unit or display == si_unit:
+        return ""
+    return f" (a plain number is read in SI units, {si_unit}: for {float(raw):g} {display} write '{float(raw):g} {display}')"
 
 
 def _parse_text(text: str, field: str, allowed: str):

@@ -11,11 +11,13 @@ import dataclasses
 import difflib
 import math
 import numbers
+import sys
+import warnings
 from dataclasses import dataclass, field
 from typing import Any, Sequence
 
-from ..errors import DesignError
-from ..units import dimension_name, parse_quantity
+from ..errors import DesignError, MagswimWarning
+from ..units import Q_, dimension_name, parse_quantity, pretty
 
 
 @dataclass(frozen=True)
@@ -38,6 +40,9 @@ class Spec:
     optional: bool = False  # None allowed: derived from other fields
     doc: str = ""
     source: str = ""
+    #: (lo, hi) SI: the range of a miniature swimming robot (the paper's prototype within about a
+    #: factor 10 each way); a value outside is accepted with a warning (a plain number is SI)
+    plausible: tuple[float, float] | None = None
 
     def allowed(self) -> str:
         if self.kind == "choice":
@@ -66,7 +71,11 @@ def _check_range(path: str, value: float, raw, spec: Spec) -> None:
     lo_bad = spec.lo is not None and (value <= spec.lo if spec.lo_open else value < spec.lo)
     hi_bad = spec.hi is not None and (value >= spec.hi if spec.hi_open else value > spec.hi)
     if lo_bad or hi_bad:
-        raise DesignError(path, raw, spec.allowed())
+        hint = ""
+        if isinstance(raw, numbers.Real) and not isinstance(raw, bool) and spec.unit and spec.kind != "int":
+            disp = spec.display or spec.unit
+            hint = f"a plain number is read in SI units ({spec.unit}): for {raw:g} {disp} write '{raw:g} {disp}'"
+        raise DesignError(path, raw, spec.allowed(), hint)
 
 
 def parse_value(path: str, raw, spec: Spec):
@@ -115,21 +124,56 @@ def parse_value(path: str, raw, spec: Spec):
     return val
 
 
+def _caller_level() -> int:
+    """stacklevel of the first frame outside magswim (and dataclasses), so that a warning points
+    at the user's code."""
+    level, frame = 1, sys._getframe(1)
+    while frame is not None and frame.f_globals.get("__name__", "").startswith(("magswim", "dataclasses")):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
 def _example(spec: Spec) -> str:
     unit = spec.display or spec.unit
     return f"1 {unit}" if unit else "1"
 
 
+def plausibility_warning(path: str, value, raw, spec: Spec) -> str | None:
+    """The warning for a value outside its field's plausible range (None inside, or without one):
+    the field, the value in its display unit, the range, and, for a plain number, that it was read
+    in SI."""
+    if spec.plausible is None or not isinstance(value, (int, float)) or isinstance(value, bool):
+        return None
+    lo, hi = spec.plausible
+    if lo <= value <= hi:
+        return None
+    if spec.kind == "int":
+        return f"{path} = {value} is outside the plausible range {lo}-{hi} of a miniature swimming robot"
+    disp = spec.display or spec.unit
+    conv = 1.0 if disp == spec.unit else float(Q_(1.0, spec.unit).to(disp).magnitude)
+    text = (f"{path} = {pretty(value, spec.unit, spec.display)} is outside the plausible range "
+            f"{lo * conv:g}-{hi * conv:g} {disp} of a miniature swimming robot".rstrip())
+    if isinstance(raw, numbers.Real) and not isinstance(raw, bool) and spec.unit:
+        text += f" (a plain number is read in SI units, {spec.unit}: give the unit, e.g. '{_example(spec)}', if another was meant)"
+    return text
+
+
 class Section:
-    """Base of the design sections: validates every field when built (frozen)."""
+    """Base of the design sections: validates every field when built (frozen); a value outside its
+    plausible range is kept, with a :class:`magswim.errors.MagswimWarning`."""
 
     _name: str = ""
 
     def __post_init__(self):
         for f in dataclasses.fields(self):
             spec: Spec = f.metadata["spec"]
-            val = parse_value(f"{self._name}.{f.name}", getattr(self, f.name), spec)
+            raw = getattr(self, f.name)
+            path = f"{self._name}.{f.name}"
+            val = parse_value(path, raw, spec)
             object.__setattr__(self, f.name, val)
+            msg = plausibility_warning(path, val, raw, spec)
+            if msg:
+                warnings.warn(MagswimWarning(msg), stacklevel=_caller_level())
         self._check()
 
     def _check(self) -> None:  # cross-field checks within the section

@@ -17,7 +17,7 @@ from typing import Any
 
 import tomlkit
 
-from ..errors import DesignError, DesignFileError, MagswimWarning
+from ..errors import DesignError, DesignFileError, MagswimNote
 from ..units import format_quantity
 from .fields import unknown_key_error
 from .schema import SECTIONS, Design, spec_of
@@ -79,7 +79,7 @@ def loads_design(text: str, name: str = "design", where: str = "<text>") -> Desi
     missing = [key for key in SECTIONS if key not in data]
     if missing:
         tables = ", ".join(f"[{k}]" for k in missing)
-        warnings.warn(MagswimWarning(
+        warnings.warn(MagswimNote(
             f"{where} has no {tables} table{'s' if len(missing) > 1 else ''}: "
             f"{'their' if len(missing) > 1 else 'its'} fields take the defaults, the paper prototype's values "
             "(magswim info shows every value)"), stacklevel=2)

@@ -30,13 +30,13 @@ class Flap(Section):
     """One elastic PDMS flap, modelled as a clamped beam (Sec. III-A1)."""
 
     _name = "flap"
-    length: float = spec_field(0.020, unit="m", display="mm", lo=0.0001, lo_open=False, hi=0.5, doc="active length l", source="paper Sec. III-A1, IV: 20 mm")
-    width: float = spec_field(0.010, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, doc="width w", source="paper Sec. IV: 10 mm")
-    thickness: float = spec_field(0.0015, unit="m", display="mm", lo=1e-06, lo_open=False, hi=0.1, doc="thickness t_h", source="paper Sec. IV: 1.5 mm")
-    youngs_modulus: float = spec_field(1.76e6, unit="Pa", display="MPa", lo=1000.0, lo_open=False, hi=1000000000000.0, doc="Young's modulus E", source="paper Sec. IV: PDMS Sylgard 184, 1.76 MPa")
-    density: float = spec_field(1030.7, unit="kg/m^3", display="kg/m^3", lo=10.0, lo_open=False, hi=30000.0, doc="density rho", source="derived from the paper's tau_p = l/sqrt(E/rho) = 4.84e-4 s")
-    magnet_position: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-06, lo_open=False, hi=0.5, doc="magnet abscissa lambda (clamp to flap-magnet centre); default l - a/2", source="assumption: magnet embedded at the free end")
-    beam_mass: float | None = spec_field(None, unit="kg", display="g", optional=True, lo=1e-12, lo_open=False, hi=10.0, doc="beam mass m_b; default rho w t_h l", source="assumption: mass of the active length")
+    length: float = spec_field(0.020, unit="m", display="mm", lo=0.0001, lo_open=False, hi=0.5, plausible=(0.002, 0.06), doc="active length l", source="paper Sec. III-A1, IV: 20 mm")
+    width: float = spec_field(0.010, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, plausible=(0.001, 0.04), doc="width w", source="paper Sec. IV: 10 mm")
+    thickness: float = spec_field(0.0015, unit="m", display="mm", lo=1e-06, lo_open=False, hi=0.1, plausible=(0.0001, 0.006), doc="thickness t_h", source="paper Sec. IV: 1.5 mm")
+    youngs_modulus: float = spec_field(1.76e6, unit="Pa", display="MPa", lo=1000.0, lo_open=False, hi=1000000000000.0, plausible=(100000.0, 100000000.0), doc="Young's modulus E", source="paper Sec. IV: PDMS Sylgard 184, 1.76 MPa")
+    density: float = spec_field(1030.7, unit="kg/m^3", display="kg/m^3", lo=10.0, lo_open=False, hi=30000.0, plausible=(800.0, 2500.0), doc="density rho", source="derived from the paper's tau_p = l/sqrt(E/rho) = 4.84e-4 s")
+    magnet_position: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-06, lo_open=False, hi=0.5, plausible=(0.0005, 0.06), doc="magnet abscissa lambda (clamp to flap-magnet centre); default l - a/2", source="assumption: magnet embedded at the free end")
+    beam_mass: float | None = spec_field(None, unit="kg", display="g", optional=True, lo=1e-12, lo_open=False, hi=10.0, plausible=(1e-06, 0.02), doc="beam mass m_b; default rho w t_h l", source="assumption: mass of the active length")
 
 
 @dataclass(frozen=True)
@@ -44,13 +44,13 @@ class Magnets(Section):
     """The identical permanent magnets (rotor and flap), in the dipole approximation."""
 
     _name = "magnets"
-    dipole_moment: float = spec_field(9.11e-3, unit="A*m^2", display="A*m^2", lo=1e-09, lo_open=False, hi=100.0, doc="dipole intensity m~ of a rotor magnet", source="paper Sec. III-B1: fit of eq. (11), 9.11e-3 A m^2")
-    flap_dipole_moment: float | None = spec_field(None, unit="A*m^2", display="A*m^2", optional=True, lo=1e-09, lo_open=False, hi=100.0, doc="dipole intensity of the flap magnet; default the same as the rotor's", source="paper: identical magnets")
-    mass: float = spec_field(0.12e-3, unit="kg", display="g", lo=1e-09, lo_open=False, hi=10.0, doc="mass m_m of the flap magnet", source="paper Sec. IV: 0.12 g")
-    length: float = spec_field(3.18e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, doc="side a along the flap (x) and along the rotor's tangent", source="paper Sec. IV: 3.18 mm")
-    width: float = spec_field(3.18e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, doc="side across the flap (y)", source="paper Sec. IV: 3.18 mm")
-    thickness: float = spec_field(1.59e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, doc="side along the magnetisation", source="paper Sec. IV: 1.59 mm (axis: assumption, through the thickness)")
-    remanence: float = spec_field(1.32, unit="T", display="T", lo=0.01, lo_open=False, hi=2.0, doc="remanence B_r (for finite-size magnet models)", source="paper Sec. IV: N42, 1.32 T")
+    dipole_moment: float = spec_field(9.11e-3, unit="A*m^2", display="A*m^2", lo=1e-09, lo_open=False, hi=100.0, plausible=(1e-05, 0.5), doc="dipole intensity m~ of a rotor magnet", source="paper Sec. III-B1: fit of eq. (11), 9.11e-3 A m^2")
+    flap_dipole_moment: float | None = spec_field(None, unit="A*m^2", display="A*m^2", optional=True, lo=1e-09, lo_open=False, hi=100.0, plausible=(1e-05, 0.5), doc="dipole intensity of the flap magnet; default the same as the rotor's", source="paper: identical magnets")
+    mass: float = spec_field(0.12e-3, unit="kg", display="g", lo=1e-09, lo_open=False, hi=10.0, plausible=(1e-06, 0.005), doc="mass m_m of the flap magnet", source="paper Sec. IV: 0.12 g")
+    length: float = spec_field(3.18e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, plausible=(0.0003, 0.012), doc="side a along the flap (x) and along the rotor's tangent", source="paper Sec. IV: 3.18 mm")
+    width: float = spec_field(3.18e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, plausible=(0.0003, 0.012), doc="side across the flap (y)", source="paper Sec. IV: 3.18 mm")
+    thickness: float = spec_field(1.59e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.1, plausible=(0.0003, 0.012), doc="side along the magnetisation", source="paper Sec. IV: 1.59 mm (axis: assumption, through the thickness)")
+    remanence: float = spec_field(1.32, unit="T", display="T", lo=0.01, lo_open=False, hi=2.0, plausible=(0.2, 1.5), doc="remanence B_r (for finite-size magnet models)", source="paper Sec. IV: N42, 1.32 T")
     model: str = spec_field("dipole", kind="choice", choices=_effects.options("magnets.model"), doc="magnet interaction law (physics/effects.py): 'dipole' = point dipoles with the fitted moment, eqs. (3), (4), (10)", source="paper Sec. III-A2: point dipoles")
     orientation: Any = spec_field("repulsive", kind="orientation", doc="'repulsive' (rotor dipoles radially outward, flap dipole -e_z), 'attractive' (rotor dipoles inward), or one sign per rotor magnet", source="paper Sec. III-A2: repulsive")
 
@@ -60,11 +60,11 @@ class Rotor(Section):
     """The spindle carrying N_m magnets, turning about the x axis."""
 
     _name = "rotor"
-    n_magnets: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, doc="number of rotor magnets N_m, equally spaced", source="paper Sec. IV: 4")
-    diameter: float = spec_field(8.5e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=0.5, doc="rotor diameter D", source="paper Sec. IV: 8.5 mm")
-    thickness: float = spec_field(4e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, doc="rotor thickness", source="paper Sec. IV: 4 mm")
-    magnet_radius: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-05, lo_open=False, hi=0.5, doc="radius r_m of the rotor-magnet centres; default D/2 + h/2", source="assumption: magnets on the rotor's outer faces")
-    closest_distance: float = spec_field(3.2e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, doc="closest centre-to-centre distance delta* (sets the rest position z0 = r_m + delta*)", source="paper Sec. IV: 3.2 mm")
+    n_magnets: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, plausible=(1, 12), doc="number of rotor magnets N_m, equally spaced", source="paper Sec. IV: 4")
+    diameter: float = spec_field(8.5e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=0.5, plausible=(0.001, 0.04), doc="rotor diameter D", source="paper Sec. IV: 8.5 mm")
+    thickness: float = spec_field(4e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, plausible=(0.0005, 0.02), doc="rotor thickness", source="paper Sec. IV: 4 mm")
+    magnet_radius: float | None = spec_field(None, unit="m", display="mm", optional=True, lo=1e-05, lo_open=False, hi=0.5, plausible=(0.001, 0.03), doc="radius r_m of the rotor-magnet centres; default D/2 + h/2", source="assumption: magnets on the rotor's outer faces")
+    closest_distance: float = spec_field(3.2e-3, unit="m", display="mm", lo=1e-05, lo_open=False, hi=0.5, plausible=(0.0003, 0.02), doc="closest centre-to-centre distance delta* (sets the rest position z0 = r_m + delta*)", source="paper Sec. IV: 3.2 mm")
 
 
 @dataclass(frozen=True)
@@ -72,9 +72,9 @@ class Fluid(Section):
     """The surrounding fluid and the empirical drag of eq. (7)."""
 
     _name = "fluid"
-    density: float = spec_field(1000.0, unit="kg/m^3", display="kg/m^3", lo=0.01, lo_open=False, hi=20000.0, doc="fluid density rho_f", source="paper: water")
-    kinematic_viscosity: float = spec_field(1e-6, unit="m^2/s", display="m^2/s", lo=1e-08, lo_open=False, hi=1.0, doc="kinematic viscosity nu", source="paper Sec. III-A4: water")
-    drag_coefficient: float = spec_field(0.3, unit="", lo=0.0, lo_open=False, hi=100.0, doc="flap drag coefficient C_d of eq. (7)", source="paper Sec. III-B3: calibrated, 0.3")
+    density: float = spec_field(1000.0, unit="kg/m^3", display="kg/m^3", lo=0.01, lo_open=False, hi=20000.0, plausible=(500.0, 2000.0), doc="fluid density rho_f", source="paper: water")
+    kinematic_viscosity: float = spec_field(1e-6, unit="m^2/s", display="m^2/s", lo=1e-08, lo_open=False, hi=1.0, plausible=(1e-07, 0.001), doc="kinematic viscosity nu", source="paper Sec. III-A4: water")
+    drag_coefficient: float = spec_field(0.3, unit="", lo=0.0, lo_open=False, hi=100.0, plausible=(0.05, 5.0), doc="flap drag coefficient C_d of eq. (7)", source="paper Sec. III-B3: calibrated, 0.3")
     reference_stroke: float = spec_field(5e-3, unit="m", display="mm", lo=1e-06, lo_open=False, hi=1.0, doc="stroke s_ref of the Reynolds estimate", source="paper Sec. III-A4: 5e-3 m")
     model: str = spec_field("quadratic", kind="choice", choices=_effects.options("fluid.model"), doc="fluid force law (physics/effects.py): 'quadratic' = eq. (7)", source="paper eq. (7)")
     added_mass_coefficient: float = spec_field(0.0, unit="", lo=0.0, lo_open=False, hi=10.0, doc="added mass of water, as a multiple of rho_f pi w^2/4 per unit length (beyond the paper; 0 = off)", source="assumption: off, as in the paper")
@@ -85,10 +85,10 @@ class Body(Section):
     """The robot's shell."""
 
     _name = "body"
-    length: float = spec_field(35e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=2.0, doc="body length", source="paper Sec. IV: 35 mm")
-    width: float = spec_field(15e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=1.0, doc="body width (square section)", source="paper Sec. IV: 15 mm")
-    cross_section_diameter: float = spec_field(15e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=1.0, doc="characteristic cross-section diameter d_cs", source="assumption: the body width")
-    n_flaps: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, doc="number of flaps, equally spaced around the body", source="paper Sec. IV: 4")
+    length: float = spec_field(35e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=2.0, plausible=(0.005, 0.2), doc="body length", source="paper Sec. IV: 35 mm")
+    width: float = spec_field(15e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=1.0, plausible=(0.002, 0.06), doc="body width (square section)", source="paper Sec. IV: 15 mm")
+    cross_section_diameter: float = spec_field(15e-3, unit="m", display="mm", lo=0.0001, lo_open=False, hi=1.0, plausible=(0.002, 0.06), doc="characteristic cross-section diameter d_cs", source="assumption: the body width")
+    n_flaps: int = spec_field(4, kind="int", lo=1, lo_open=False, hi=64, plausible=(1, 12), doc="number of flaps, equally spaced around the body", source="paper Sec. IV: 4")
     drag_coefficient: float | None = spec_field(None, unit="", optional=True, lo=0.0, lo_open=True, hi=100.0, doc="body drag coefficient (for swimming-speed predictions; not in the paper's model)", source="not given: calibrate it")
 
 
@@ -97,13 +97,13 @@ class Drive(Section):
     """Motor, spindle speed and battery."""
 
     _name = "drive"
-    frequency: float = spec_field(4.0, unit="Hz", display="Hz", lo=0.01, lo_open=False, hi=1000.0, doc="spindle frequency f", source="paper Fig. 6: 4 Hz")
+    frequency: float = spec_field(4.0, unit="Hz", display="Hz", lo=0.01, lo_open=False, hi=1000.0, plausible=(0.1, 50.0), doc="spindle frequency f", source="paper Fig. 6: 4 Hz")
     initial_phase: Any = spec_field("auto", kind="quantity_or_auto", unit="rad", display="deg", lo=-2 * math.pi, lo_open=False, hi=2 * math.pi, doc="rotor angle of the nearest approaching magnet at t = 0; 'auto' = where F_m(z0) turns from attraction to repulsion", source="assumption")
-    max_frequency: float = spec_field(9.0, unit="Hz", display="Hz", lo=0.01, lo_open=False, hi=10000.0, doc="motor maximum spindle frequency", source="paper Sec. V-A: 9 Hz")
-    stall_torque: float = spec_field(1.5e-3, unit="N*m", display="mN*m", lo=1e-09, lo_open=False, hi=100.0, doc="motor stall torque", source="paper Sec. IV: Namiki SBL04-0829PG04-79, 1.5 mN m")
-    battery_voltage: float = spec_field(3.7, unit="V", display="V", lo=0.01, lo_open=False, hi=1000.0, doc="battery voltage", source="paper Sec. IV: LiPo 3.7 V")
-    battery_capacity: float = spec_field(108.0, unit="C", display="mA*h", lo=0.001, lo_open=False, hi=10000000.0, doc="battery capacity", source="paper Sec. IV: 30 mAh")
-    battery_mass: float = spec_field(0.96e-3, unit="kg", display="g", lo=1e-06, lo_open=False, hi=100.0, doc="battery mass", source="paper Sec. IV: 0.96 g")
+    max_frequency: float = spec_field(9.0, unit="Hz", display="Hz", lo=0.01, lo_open=False, hi=10000.0, plausible=(0.1, 200.0), doc="motor maximum spindle frequency", source="paper Sec. V-A: 9 Hz")
+    stall_torque: float = spec_field(1.5e-3, unit="N*m", display="mN*m", lo=1e-09, lo_open=False, hi=100.0, plausible=(1e-05, 0.1), doc="motor stall torque", source="paper Sec. IV: Namiki SBL04-0829PG04-79, 1.5 mN m")
+    battery_voltage: float = spec_field(3.7, unit="V", display="V", lo=0.01, lo_open=False, hi=1000.0, plausible=(1.0, 12.0), doc="battery voltage", source="paper Sec. IV: LiPo 3.7 V")
+    battery_capacity: float = spec_field(108.0, unit="C", display="mA*h", lo=0.001, lo_open=False, hi=10000000.0, plausible=(3.6, 7200.0), doc="battery capacity", source="paper Sec. IV: 30 mAh")
+    battery_mass: float = spec_field(0.96e-3, unit="kg", display="g", lo=1e-06, lo_open=False, hi=100.0, plausible=(0.0001, 0.05), doc="battery mass", source="paper Sec. IV: 0.96 g")
 
 
 @dataclass(frozen=True)

@@ -40,6 +40,7 @@ from scipy.constants import mu_0
 from scipy.optimize import brentq
 
 from ..errors import MagswimError
+from ..units import plain_number_hint
 
 #: the paper's closest centre distance delta* [m] (Sec. IV), the default lower limit of the m~ fit
 PAPER_MIN_DISTANCE = 3.2e-3
@@ -667,6 +668,7 @@ def calibrate_drag(design, frequency, amplitude, *, measured: str = "magnet", br
             f"amplitude: must lie between the model's amplitudes over C_d in [{lo:g}, {hi:g}], "
             f"i.e. {min(a_lo, a_hi) * 1e3:.4g}-{max(a_lo, a_hi) * 1e3:.4g} mm at {f:g} Hz; instead received "
             f"{a_meas * 1e3:.4g} mm (widen the bracket, or check the frequency, the design and which amplitude was measured)"
+            + plain_number_hint(amplitude, "m", "mm")
         )
     if a_lo == a_meas:
         cd = lo
@@ -819,6 +821,12 @@ def stiffness_check(design, measured_deflection, separation=None, *, model: str 
     if at not in ("magnet", "tip"):
         raise CalibrationError(f"at: must be 'magnet' or 'tip'; instead received {at!r}")
     meas = _positive(measured_deflection, "m", "measured_deflection", "5.1 mm")
+    reach = design.flap.length if at == "tip" else design.derived.magnet_position
+    if meas >= reach:
+        raise CalibrationError(
+            f"measured_deflection: must be smaller than the distance from the clamp to where it was measured "
+            f"({reach * 1e3:g} mm at the {at}); instead received {meas * 1e3:.4g} mm"
+            + plain_number_hint(measured_deflection, "m", "mm"))
     sep = design.rotor.closest_distance if separation is None else _positive(separation, "m", "separation", "3.2 mm")
     if sep < design.magnets.thickness:
         raise CalibrationError(f"separation: must be >= magnets.thickness = {design.magnets.thickness * 1e3:g} mm "

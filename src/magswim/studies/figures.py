@@ -68,15 +68,23 @@ class FigureData:
     notes: list[str] = field(default_factory=list)
 
     def to_csv(self, path: str | Path) -> Path:
-        """The curves as CSV (headers carry SI units); title, notes and references as '#' lines."""
+        """The curves as CSV (headers carry SI units) after ``# key = value`` lines: figure, title,
+        the dataset's attributes, notes and references (``# reference N = label [source]``, then
+        ``# reference N x_range = 2 to 5`` etc. for its values, SI as the columns)."""
         path = Path(path)
         buf = io.StringIO()
-        buf.write(f"# {self.name}: {self.title}\n")
+        buf.write(f"# figure = {self.name}\n")
+        buf.write(f"# title = {_header_value(self.title)}\n")
+        for k, v in self.data.attrs.items():
+            buf.write(f"# {k} = {_header_value(v)}\n")
         for n in self.notes:
-            buf.write(f"# note: {n}\n")
-        for r in self.references:
-            vals = {k: getattr(r, k) for k in ("x", "y", "x_range", "y_range") if getattr(r, k) is not None}
-            buf.write(f"# reference: {r.label} [{r.source}] {vals if vals else ''}\n".rstrip() + "\n")
+            buf.write(f"# note = {_header_value(n)}\n")
+        for i, r in enumerate(self.references, 1):
+            buf.write(f"# reference {i} = {_header_value(r.label)} [{_header_value(r.source)}]\n")
+            for k in ("x", "y", "x_range", "y_range"):
+                v = getattr(r, k)
+                if v is not None:
+                    buf.write(f"# reference {i} {k} = {_header_value(v)}\n")
         ds = self.data
         dim = list(ds.dims)[0]
         cols = [dim] + [k for k in ds.data_vars if ds[k].dims == (dim,)]
@@ -89,22 +97,29 @@ class FigureData:
         return path
 
 
-def prototype_design() -> Design:
-    """The paper's prototype: ``examples/paper-prototype.toml`` when it is found beside the
-    package (a source checkout) or bundled as ``magswim/data/paper-prototype.toml``;
-    otherwise the schema defaults, which carry the same values (each cites the paper)."""
-    from importlib import resources
+def _header_value(v) -> str:
+    """A CSV header value as plain text: numbers with up to 10 significant digits, a pair as
+    "lo to hi", other sequences comma-separated, mappings as "key value; ..."; one line."""
+    if isinstance(v, bool) or v is None:
+        out = str(v)
+    elif isinstance(v, (int, float, np.integer, np.floating)):
+        out = f"{float(v):.10g}" if isinstance(v, (float, np.floating)) else str(int(v))
+    elif isinstance(v, dict):
+        out = "; ".join(f"{k} {_header_value(x)}" for k, x in v.items())
+    elif isinstance(v, (tuple, list, np.ndarray)):
+        items = [_header_value(x) for x in v]
+        out = " to ".join(items) if len(items) == 2 else ", ".join(items)
+    else:
+        out = str(v)
+    return " ".join(out.split())
 
-    here = Path(__file__).resolve()
-    candidates = [here.parents[1] / "data" / "paper-prototype.toml", here.parents[3] / "examples" / "paper-prototype.toml"]
-    try:
-        candidates.insert(0, Path(str(resources.files("magswim") / "data" / "paper-prototype.toml")))
-    except (ModuleNotFoundError, TypeError):
-        pass
-    for c in candidates:
-        if c.is_file():
-            return load_design(c)
-    return Design(name="paper-prototype")
+
+def prototype_design() -> Design:
+    """The paper's prototype, the bundled parameter set ``paper-prototype``
+    (:mod:`magswim.parameter_sets`; the package's ``data/designs/paper-prototype.toml``)."""
+    from ..parameter_sets import design
+
+    return design("paper-prototype")
 
 
 def check_names(names: Sequence[str] | None) -> tuple[str, ...]:
