@@ -32,7 +32,6 @@ plugins:
           options:
             docstring_style: numpy
             docstring_options:
-              warn_unknown_params: false
               warn_missing_types: false
             show_source: false
             show_root_heading: true
@@ -63,6 +62,7 @@ nav:
       - Overview: api/index.md
       - Simulating one design: api/simulate.md
       - Designs: api/design.md
+      - Bundled designs: api/parameter_sets.md
       - Results: api/result.md
       - Many designs: api/batch.md
       - Sweeps: api/sweep.md

@@ -446,7 +446,10 @@ def fit_dipole_moment(distance_m, force_N, *, min_distance=PAPER_MIN_DISTANCE, w
     min_points : int >= 2
         Fewest points at delta >= min_distance accepted.
 
-    Returns a :class:`DipoleFit`; raises :class:`CalibrationError` on unusable data.
+    Returns
+    -------
+    DipoleFit
+        The fit; :class:`CalibrationError` is raised on unusable data.
     """
     if weighting not in WEIGHTINGS:
         raise CalibrationError(f"weighting: must be one of {', '.join(map(repr, WEIGHTINGS))}; instead received {weighting!r}")
@@ -624,8 +627,15 @@ def calibrate_drag(design, frequency, amplitude, *, measured: str = "magnet", br
     simulate : callable, optional
         Replacement for :func:`magswim.simulate` (same signature); for tests.
 
-    Typically 8-12 solves. Raises :class:`CalibrationError` when the amplitude is
-    outside what the model gives over ``bracket`` or a solve fails.
+    Returns
+    -------
+    DragCalibration
+        Typically after 8-12 solves.
+
+    Raises
+    ------
+    CalibrationError
+        When the amplitude is outside what the model gives over ``bracket``, or a solve fails.
     """
     from ..design import Design
 
@@ -1044,6 +1054,8 @@ def magnet_force_table(size=(3.18e-3, 3.18e-3, 1.59e-3), remanence=1.32, distanc
     cells : int, about how many cells the target is cut into (a second, halved mesh
         estimates the mesh error, recorded in the table).
 
+    Notes
+    -----
     Both magnets must not overlap: every distance > (z_a + z_b)/2.
     """
     import magpylib as magpy
