@@ -41,7 +41,31 @@ if TYPE_CHECKING:  # for type checkers and IDEs; never executed
     from .result import SimulationResult, load_result
 
 
+#: subpackages and modules reachable as attributes after a plain ``import magswim``
+#: (``magswim.batch.simulate_many``, ``magswim.studies.sweep.sweep``), imported on first use
+SUBMODULES = ("analysis", "api", "batch", "design", "engine", "errors", "operator", "outpaths", "parameter_sets",
+              "physics", "result", "studies", "units", "viz", "web")
+
+
+def _lazy_submodules(package: str, names, namespace: dict):
+    """A module ``__getattr__`` that imports ``package.<name>`` on first use, for ``names``."""
+
+    def getattr_(name: str):
+        if name in names:
+            module = importlib.import_module(f"{package}.{name}")
+            namespace[name] = module
+            return module
+        raise AttributeError(f"module {package!r} has no attribute {name!r}")
+
+    return getattr_
+
+
+_submodule = _lazy_submodules(__name__, SUBMODULES, globals())
+
+
 def __getattr__(name: str):
+    if name in SUBMODULES:
+        return _submodule(name)
     try:
         module = _LAZY[name]
     except KeyError:
@@ -52,4 +76,4 @@ def __getattr__(name: str):
 
 
 def __dir__():
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(globals()) | set(__all__) | set(SUBMODULES))

@@ -174,16 +174,18 @@ def _one_line_warnings() -> None:
     warnings.showwarning = showwarning
 
 
-def output_names(design, out: Path, suffixes: dict) -> dict:
+def output_names(design, out: Path, suffixes: dict, design_file: Optional[Path] = None) -> dict:
     """{kind: path} of the files ``simulate`` writes for ``design`` into ``out``: the stem is the
-    design's name made safe for a file name (magswim.outpaths.safe_stem), each path inside ``out``."""
+    design file's name (else the design's name), made safe for a file name
+    (magswim.outpaths.safe_stem), with the frequency; each path inside ``out``."""
     from .outpaths import inside, safe_stem
 
-    stem = f"{safe_stem(design.name)}_{design.drive.frequency:g}Hz"
+    base = design_file.stem if design_file is not None else design.name
+    stem = f"{safe_stem(base, fallback=safe_stem(design.name))}_{design.drive.frequency:g}Hz"
     return {k: inside(out, stem + sfx) for k, sfx in suffixes.items()}
 
 
-def result_table(result) -> Table:
+def result_table(result, compiled: bool = False) -> Table:
     from rich.text import Text
 
     table = Table(title=Text(f"{result.design.name}: {result.message}"), title_justify="left")
@@ -202,16 +204,20 @@ def result_table(result) -> Table:
         table.add_row(o.label, f"{v:.4g}", (o.display or "").replace("*", " "))
     s = result.solver
     table.caption = (f"engine {s.get('engine')}, rtol {s.get('rtol'):g}, {s.get('nsteps')} steps, "
-                     f"{s.get('contact_rule_solves')} C_c-rule solves, {s.get('wall_time_s', 0):.2f} s")
+                     f"{s.get('contact_rule_solves')} C_c-rule solves, {s.get('wall_time_s', 0):.2f} s"
+                     + (" (compiling the engine included)" if compiled else ""))
     return table
 
 
-def parse_frequency(text: Optional[str]) -> Optional[float]:
+def parse_frequency(text: Optional[str]) -> Optional[str]:
+    """``--frequency`` checked by the value grammar (a clear error now) and passed on as typed,
+    so that the design's own checks see what the user wrote (a plain number is in Hz)."""
     if text is None:
         return None
     from .units import parse_quantity
 
-    return parse_quantity(text.strip(), "Hz", "--frequency", example="5.2 Hz")
+    parse_quantity(text.strip(), "Hz", "--frequency", example="5.2 Hz")
+    return text.strip()
 
 
 @app.command()
@@ -236,14 +242,14 @@ def simulate(
         f = parse_frequency(frequency)
         if out is not None:
             output_dir(out, "--out")  # before the solve: a folder that cannot be written fails now
-        compile_notice(engine or design.solver.engine)
+        compiling = compile_notice(engine or design.solver.engine)
         with status("solving to the periodic steady state...") if not as_json else _quiet():
             result = run(design, frequency=f, engine=engine, rtol=rtol)
     except MagswimError as exc:
         fail(exc)
     files, replaced = {}, set()
     if result.timeseries.sizes and out is not None:
-        paths = output_names(result.design, out, {"netcdf": ".nc", "csv": ".csv", "png": ".png"})
+        paths = output_names(result.design, out, {"netcdf": ".nc", "csv": ".csv", "png": ".png"}, design_file)
         replaced = {k for k, p in paths.items() if p.exists()}
         try:
             files["netcdf"] = str(result.to_netcdf(paths["netcdf"]))
@@ -262,7 +268,7 @@ def simulate(
         d.update({f"file_{k}": v for k, v in files.items()})
         sys.stdout.write(json.dumps(d, indent=2) + "\n")
     else:
-        out_console.print(result_table(result))
+        out_console.print(result_table(result, compiling))
         if VERBOSITY > 1:
             out_console.print(f"solver: {json.dumps(result.solver, default=str)}", markup=False, highlight=False)
         for k, v in files.items():
@@ -329,7 +335,7 @@ def _info_json(design) -> dict:
 
 
 @app.command()
-def info(design_file: Path = typer.Argument(..., help="design TOML file"),
+def info(design_file: Optional[Path] = typer.Argument(None, help="design TOML file [default: the bundled paper prototype]"),
          as_json: bool = typer.Option(False, "--json", help="print one JSON object: every field (SI value, unit, meaning, source, limits, plausible range) and every derived quantity")):
     """Print the design and every derived quantity, with units (field names are never cut: they are what --vary takes)."""
     from rich.text import Text
@@ -338,7 +344,12 @@ def info(design_file: Path = typer.Argument(..., help="design TOML file"),
     from .units import pretty
 
     try:
-        design = load(design_file)
+        if design_file is None:
+            from .parameter_sets import design as bundled
+
+            design = bundled("paper-prototype")
+        else:
+            design = load(design_file)
     except MagswimError as exc:
         fail(exc)
     if as_json:
@@ -352,7 +363,7 @@ def info(design_file: Path = typer.Argument(..., help="design TOML file"),
     t.add_column("source", overflow="fold", ratio=2)
     for path, v, spec, default in rows:
         if v is None:
-            text = "(derived)"
+            text = "(not set)" if spec.source.startswith("not given") else "(derived)"
         elif isinstance(v, float):
             text = pretty(v, spec.unit, spec.display)
         else:

@@ -68,13 +68,18 @@ def _load(design_file: Optional[Path], needed_for: str | None = None, report: Op
 
 
 def _finish(result, design_file: Optional[Path], write: bool, report: Path, stem: str):
+    from .design.schema import spec_of
+    from .units import pretty
+
     _say(result.summary().rstrip())
+    existed = {p for p in Path(report).glob(f"{stem}.*")} if Path(report).is_dir() else set()
     paths = result.report(report, stem=stem)
     for k, v in paths.items():
-        _say(f"wrote report {k}: {v}")
+        _say(f"{'replaced' if Path(v) in existed else 'wrote'} report {k}: {v}")
     if write:
         result.write_to_design(design_file)
-        changes = ", ".join(f"{k} = {v:g}" for k, v in result.design_changes().items())
+        changes = ", ".join(f"{k} = {pretty(v, spec_of(k).unit, spec_of(k).display)}"
+                            for k, v in result.design_changes().items())
         _say(f"updated {design_file}: {changes} (comments kept; source and date recorded beside the value)")
 
 

@@ -80,14 +80,25 @@ def sweep_cmd(
     except MagswimError as exc:
         _fail(exc)
     _compile_notice(design.solver.engine)
+    from .cli import note
+
     bar = _progress_bar(err_console, f"sweep {plan.n_points} points")
+    task = bar.add_task("sweep", total=plan.n_points)
+    messages = []
+
+    def progress(done, total):  # the bar starts with the first point, not before the checks
+        if not bar.live.is_started:
+            bar.start()
+        bar.update(task, completed=done)
+
     t0 = time.perf_counter()
     try:
-        with bar:
-            task = bar.add_task("sweep", total=plan.n_points)
+        try:
             ds = sweep(design, plan, out=out, chunk_size=chunk_size, n_workers=workers, client=scheduler,
-                       progress=lambda done, total: bar.update(task, completed=done), restart=restart,
-                       overwrite=overwrite)
+                       progress=progress, restart=restart, overwrite=overwrite,
+                       report=lambda m: (messages.append(m), note(m)))
+        finally:
+            bar.stop()
     except KeyboardInterrupt:
         err_console.print(f"[yellow]interrupted:[/] finished chunks are saved in {partial_dir(out)}; "
                           "run the same command again to resume (only missing points are computed)")
@@ -95,8 +106,10 @@ def sweep_cmd(
     except MagswimError as exc:
         _fail(exc)
     counts = json.loads(ds.attrs["status_counts"])
-    out_console.print(f"wrote {out}: {plan.n_points} points over {', '.join(plan.paths)} "
-                      f"({', '.join(f'{k}: {v}' for k, v in counts.items())}) in {time.perf_counter() - t0:.1f} s")
+    verb = "already complete" if any("already holds" in m for m in messages) else "wrote"
+    out_console.print(f"{verb} {out}: {plan.n_points} points over {', '.join(plan.paths)} "
+                      f"({', '.join(f'{k}: {v}' for k, v in counts.items())}) in {time.perf_counter() - t0:.1f} s",
+                      markup=False, highlight=False)
 
 
 def figures_cmd(

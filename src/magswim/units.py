@@ -117,8 +117,10 @@ def _parse_text(text: str, field: str, allowed: str):
 
     if len(text) > MAX_VALUE_CHARS:
         raise DesignError(field, text, allowed, hint=f"a value is at most {MAX_VALUE_CHARS} characters")
+    if text.strip().lower().lstrip("+-") in ("nan", "inf", "infinity"):
+        raise DesignError(field, text, "a finite number (not NaN or infinity)")
     if not any(ch.isdigit() for ch in text):
-        raise DesignError(field, text, allowed, hint="a number is needed (a bare unit is not a value)")
+        raise DesignError(field, text, allowed, hint="a number is needed, and this has no digits")
     match = _VALUE.fullmatch(text)
     if match is None:
         raise DesignError(field, text, allowed, hint="write a number with an optional unit, e.g. '20.5 mm' "

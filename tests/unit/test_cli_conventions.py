@@ -185,3 +185,44 @@ def test_simulate_says_when_it_replaces_a_file_and_json_writes_none_unless_asked
     res = _run(["simulate", EXAMPLE, "--json"])
     assert res.exit_code == 0 and not any(k.startswith("file_") for k in json.loads(res.stdout))
     assert sorted(Path(".").rglob("*")) == before
+
+
+# ------------------------------------------------------------------ from a new user's trial
+def test_the_si_reminder_comes_only_for_plain_numbers():
+    with pytest.warns(magswim.MagswimWarning) as rec:
+        magswim.Design().with_changes({"drive.frequency": "60Hz"})
+    assert "plain number" not in str(rec[0].message)  # a unit was given
+    with pytest.raises(magswim.DesignError, match="for 20 mm write '20 mm'"):
+        magswim.Design().with_changes({"flap.length": "20"})  # a number in a string is plain too
+    with pytest.raises(magswim.DesignError) as err:
+        magswim.Design().with_changes({"drive.frequency": 2000})
+    assert "plain number" not in str(err.value)  # Hz is the SI unit itself: nothing to remind
+    with pytest.raises(magswim.DesignError, match="finite number"):
+        magswim.Design().with_changes({"flap.length": "nan"})
+    with pytest.warns(magswim.MagswimWarning) as rec:
+        magswim.Design().with_changes({"fluid.drag_coefficient": 8})
+    assert "0.05-5 of" in str(rec[0].message)  # a dimensionless range, no stray space
+
+
+def test_simulate_names_its_files_after_the_design_file(tmp_path):
+    longer = tmp_path / "longer.toml"
+    magswim.save_design(magswim.load_design(EXAMPLE).with_changes({"flap.length": "25 mm",
+                                                                   "flap.magnet_position": "23.41 mm"}), longer)
+    res = _run(["simulate", longer, "--out", tmp_path / "o", "--no-plot", "--json"])
+    assert res.exit_code == 0, res.output
+    assert Path(json.loads(res.stdout)["file_netcdf"]).name == "longer_4Hz.nc"
+
+
+def test_info_without_a_file_shows_the_bundled_prototype():
+    d = json.loads(_run(["info", "--json"]).stdout)
+    assert d["name"] == "paper-prototype" and d["fields"]["flap.length"]["value"] == 0.02
+
+
+def test_submodules_are_reachable_after_a_plain_import():
+    import subprocess
+    import sys
+
+    code = ("import magswim; magswim.batch.simulate_many; magswim.studies.sweep.sweep; magswim.parameter_sets.design; "
+            "magswim.viz.animation.animate; magswim.studies.figures.all_figures; print('ok')")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.stdout.strip() == "ok", r.stderr[-1000:]

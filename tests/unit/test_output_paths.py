@@ -314,3 +314,36 @@ def test_a_stopped_solve_records_the_state_where_it_stopped(prototype):
     # the flap magnet between the wall's band and its largest reach; the speed finite
     assert d.derived.rest_position - d.derived.contact_band < z < d.derived.rest_position + d.flap.length
     assert np.isfinite(zd)
+
+
+def test_a_partial_folder_that_holds_no_point_yields_to_another_sweep(tmp_path, base, reference):
+    out = tmp_path / "n.nc"
+    part = S.partial_dir(out)
+    part.mkdir()  # a run that failed before its first chunk (say, an unreachable Dask scheduler)
+    (part / "manifest.json").write_text(json.dumps({"format": S.FORMAT, "hash": "another plan", "n_points": 9}))
+    ds = S.sweep(base, vary=VARY, out=out, n_workers=1, chunk_size=1)
+    xr.testing.assert_identical(ds, reference)
+
+
+def test_a_second_sweep_to_the_same_output_is_refused_while_the_first_writes(tmp_path, base, monkeypatch):
+    out = tmp_path / "c.nc"
+    lock = S._sweep_lock(out)
+    lock.__enter__()
+    try:
+        _no_solve(monkeypatch)
+        with pytest.raises(SweepError, match="another magswim sweep"):
+            S.sweep(base, vary=VARY, out=out, n_workers=1)
+    finally:
+        lock.__exit__(None, None, None)
+    assert not list(tmp_path.iterdir())  # no lock file left
+
+
+def test_a_sweep_says_when_it_resumes_or_has_nothing_to_do(tmp_path, base, monkeypatch):
+    out = tmp_path / "r.nc"
+    _interrupted(base, out, monkeypatch, after=1)
+    said = []
+    S.sweep(base, vary=VARY, out=out, n_workers=1, chunk_size=1, report=said.append)
+    assert said == ["resuming: 1 of 4 points were computed by an earlier run; computing the other 3"]
+    said.clear()
+    S.sweep(base, vary=VARY, out=out, n_workers=1, chunk_size=1, report=said.append)
+    assert len(said) == 1 and "already holds this sweep" in said[0]

@@ -72,10 +72,26 @@ def _check_range(path: str, value: float, raw, spec: Spec) -> None:
     hi_bad = spec.hi is not None and (value >= spec.hi if spec.hi_open else value > spec.hi)
     if lo_bad or hi_bad:
         hint = ""
-        if isinstance(raw, numbers.Real) and not isinstance(raw, bool) and spec.unit and spec.kind != "int":
-            disp = spec.display or spec.unit
-            hint = f"a plain number is read in SI units ({spec.unit}): for {raw:g} {disp} write '{raw:g} {disp}'"
+        disp = spec.display or spec.unit
+        if _is_plain(raw) and spec.unit and spec.kind != "int" and disp != spec.unit:
+            x = float(raw)
+            hint = f"a plain number is read in SI units ({spec.unit}): for {x:g} {disp} write '{x:g} {disp}'"
         raise DesignError(path, raw, spec.allowed(), hint)
+
+
+def _is_plain(raw) -> bool:
+    """A number without a unit: a real number, or a string holding only a number."""
+    if isinstance(raw, bool):
+        return False
+    if isinstance(raw, numbers.Real):
+        return True
+    if isinstance(raw, str) and len(raw) <= 100:
+        try:
+            float(raw.strip())
+            return True
+        except ValueError:
+            return False
+    return False
 
 
 def parse_value(path: str, raw, spec: Spec):
@@ -151,9 +167,9 @@ def plausibility_warning(path: str, value, raw, spec: Spec) -> str | None:
         return f"{path} = {value} is outside the plausible range {lo}-{hi} of a miniature swimming robot"
     disp = spec.display or spec.unit
     conv = 1.0 if disp == spec.unit else float(Q_(1.0, spec.unit).to(disp).magnitude)
-    text = (f"{path} = {pretty(value, spec.unit, spec.display)} is outside the plausible range "
-            f"{lo * conv:g}-{hi * conv:g} {disp} of a miniature swimming robot".rstrip())
-    if isinstance(raw, numbers.Real) and not isinstance(raw, bool) and spec.unit:
+    rng = f"{lo * conv:g}-{hi * conv:g}" + (f" {disp}" if disp else "")
+    text = f"{path} = {pretty(value, spec.unit, spec.display)} is outside the plausible range {rng} of a miniature swimming robot"
+    if _is_plain(raw) and spec.unit and disp != spec.unit:
         text += f" (a plain number is read in SI units, {spec.unit}: give the unit, e.g. '{_example(spec)}', if another was meant)"
     return text
 

@@ -49,8 +49,8 @@ MESSAGES = {
                              "contact.damping to a number (more damping ends the chatter) or loosen solver.rtol"),
     Status.NO_DAMPING: ("contact.damping: no C_c up to {damping:g} N s/m prevents penetration; "
                         "set contact.damping to a number, or check rotor.closest_distance and the magnets"),
-    Status.BUDGET: ("work budget spent: solver.max_steps = {max_steps} steps and events used up after {periods} "
-                    "period(s) at t = {t:.6g} s; the flap's motion is finer than the budget allows: raise solver.max_steps, "
+    Status.BUDGET: ("work budget spent: solver.max_steps = {max_steps} steps and events used up in period {periods} "
+                    "at t = {t:.6g} s; the flap's motion is finer than the budget allows: raise solver.max_steps, "
                     "or loosen solver.rtol or solver.steady_tolerance"),
 }
 

@@ -32,6 +32,7 @@ message; the Dataset's attributes as ``#`` lines above the header; read it with
 from __future__ import annotations
 
 import csv
+import contextlib
 import json
 import math
 import os
@@ -138,13 +139,16 @@ class _PartialStore:
                 old = json.loads(mpath.read_text())
             except (OSError, ValueError):
                 old = None
-            if old is None:
-                self._adopt(out, mpath, manifest)  # killed before its manifest was written, or lost it
+            if old is None or not self._files():
+                # killed before its manifest was written, lost it, or holds no point yet (a run that
+                # failed before its first chunk): nothing of value to keep apart from this sweep's chunks
+                self._adopt(out, mpath, manifest)
             elif old.get("hash") != manifest["hash"] or old.get("format") != FORMAT:
+                n_done = len(self._files())
                 raise SweepError(
                     "--out", str(out), "the output of this same sweep, or a new path",
-                    f"{self.dir} holds a partial sweep of a different design or plan; run the original command to "
-                    "finish it, or pass --restart (restart=True) to discard it",
+                    f"{self.dir} holds {n_done} finished chunk(s) of a partial sweep of a different design or plan; "
+                    "run the original command to finish it, or pass --restart (in Python: restart=True) to discard it",
                 )
         else:
             self.dir.mkdir(parents=True)
@@ -160,7 +164,7 @@ class _PartialStore:
             raise SweepError(
                 "--out", str(out), "the output of this same sweep, or a new path",
                 f"{self.dir} has no manifest and holds chunks of another sweep ({foreign[0]}, ...); "
-                "pass --restart (restart=True) to discard them")
+                "pass --restart (in Python: restart=True) to discard them")
         for f in self.dir.glob(".tmp-*"):
             f.unlink(missing_ok=True)  # a write killed before its rename
         _atomic_write(mpath, json.dumps(manifest, indent=1).encode())
@@ -208,6 +212,38 @@ def _atomic_write(path: Path, data: bytes) -> None:
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, path)
+
+
+@contextlib.contextmanager
+def _sweep_lock(out: Path):
+    """Hold ``.<out>.lock`` (an advisory lock, where the OS has ``fcntl``) while a sweep writes
+    ``out``: a second sweep to the same path is refused instead of racing the first."""
+    try:
+        import fcntl
+    except ImportError:  # no advisory locks here: go on unlocked
+        yield
+        return
+    lock = out.with_name(f".{out.name}.lock")
+    fh = open(lock, "a+")
+    try:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            who = fh.read().strip() or "?"
+            raise SweepError("--out", str(out), "a path that no other sweep is writing",
+                             f"another magswim sweep (process {who}) is writing it now; wait for it to finish, "
+                             "or choose another --out") from None
+        fh.seek(0)
+        fh.truncate()
+        fh.write(str(os.getpid()))
+        fh.flush()
+        try:
+            yield
+        finally:
+            lock.unlink(missing_ok=True)  # while still held: no lock file is left beside the output
+    finally:
+        fh.close()  # releases the lock
 
 
 def check_output(out: str | Path) -> Path:
@@ -446,7 +482,7 @@ def sweep(design: Design | str | Path, plan: Plan | None = None, *, vary: Sequen
           sample: str | None = None, ranges: Sequence[str] = (), seed: int | None = 0, magnet_at_tip: bool = False,
           out: str | Path | None = None, chunk_size: int | None = None, n_workers: int | None = None,
           client=None, progress: Progress | None = None, restart: bool = False,
-          overwrite: bool = False) -> xr.Dataset:
+          overwrite: bool = False, report: Callable[[str], None] | None = None) -> xr.Dataset:
     """Solve every point of a sweep; returns (and with ``out``, writes) the Dataset.
 
     ``plan``: a :class:`~magswim.studies.plans.Plan`, or give ``vary`` (grid specs
@@ -459,7 +495,9 @@ def sweep(design: Design | str | Path, plan: Plan | None = None, *, vary: Sequen
     ``chunk_size``: points per chunk (default :func:`default_chunk_size`).
     ``n_workers``: local processes (default all cores). ``client``: a ``distributed.Client``
     or scheduler address; each chunk then runs on a worker with ``n_workers=1``.
-    ``progress(done, total)`` is called as points finish.
+    ``progress(done, total)`` is called as points finish; ``report(message)`` is told when the
+    output already holds this sweep or a run resumes (how many points were done). Only one sweep
+    at a time writes an ``out`` (a lock file beside it; another is refused with a SweepError).
     """
     if isinstance(design, (str, Path)):
         design = load_design(design)
@@ -477,54 +515,60 @@ def sweep(design: Design | str | Path, plan: Plan | None = None, *, vary: Sequen
     digest = spec_hash(design, plan)
     chunk_size = chunk_size or default_chunk_size(total)
 
-    if out is not None:
-        out = check_output(out)
-        if out.exists():
-            try:
-                existing = load_sweep(out)
-                same = existing.attrs.get("sweep_hash") == digest
-            except Exception:  # not a sweep file
-                existing, same = None, False
-            if same:  # finished (it is written whole, then renamed): what is left of .partial/ goes
-                shutil.rmtree(partial_dir(out), ignore_errors=True)
-                if progress:
-                    progress(total, total)
-                return existing
-            if not overwrite and not partial_dir(out).exists():
-                raise SweepError("--out", str(out), "a new path, or --overwrite",
-                                 "the file exists and holds a different sweep")
-        manifest = {"format": FORMAT, "hash": digest, "n_points": total, "plan": plan.to_dict(),
-                    "design_toml": design_to_toml(design), "output": out.name}
-        store = _PartialStore(out, manifest, restart)
-    else:
-        store = _MemoryStore(total)
-
-    done = store.done_mask()
-    missing = np.flatnonzero(~done)
-    chunks = [missing[i:i + chunk_size] for i in range(0, len(missing), chunk_size)]
-    samples = plan.sample_values() if plan.kind == "sample" else None
-    n_done = int(done.sum())
-    if progress:
-        progress(n_done, total)
-
-    if chunks:
-        if client is not None:
-            _run_dask(design, plan, chunks, samples, store, client, n_done, total, progress)
+    with contextlib.ExitStack() as stack:
+        if out is not None:
+            out = check_output(out)
+            stack.enter_context(_sweep_lock(out))
+            if out.exists():
+                try:
+                    existing = load_sweep(out)
+                    same = existing.attrs.get("sweep_hash") == digest
+                except Exception:  # not a sweep file
+                    existing, same = None, False
+                if same:  # finished (it is written whole, then renamed): what is left of .partial/ goes
+                    shutil.rmtree(partial_dir(out), ignore_errors=True)
+                    if report:
+                        report(f"{out} already holds this sweep ({total} points): nothing to compute")
+                    if progress:
+                        progress(total, total)
+                    return existing
+                if not overwrite and not partial_dir(out).exists():
+                    raise SweepError("--out", str(out), "a new path, or --overwrite",
+                                     "the file exists and holds a different sweep")
+            manifest = {"format": FORMAT, "hash": digest, "n_points": total, "plan": plan.to_dict(),
+                        "design_toml": design_to_toml(design), "output": out.name}
+            store = _PartialStore(out, manifest, restart)
         else:
-            for idx in chunks:
-                changes = plan.points(idx, samples)
-                cb = (lambda k, base=n_done: progress(base + k, total)) if progress else None
-                vals = solve_chunk(design, changes, n_workers=n_workers, progress=cb)
-                store.write(idx, vals)
-                n_done += len(idx)
-                if progress:
-                    progress(n_done, total)
+            store = _MemoryStore(total)
 
-    ds = assemble(design, plan, store.read_all(), digest)
-    if out is not None:
-        _write_final(ds, out)
-        store.remove()
-    return ds
+        done = store.done_mask()
+        missing = np.flatnonzero(~done)
+        chunks = [missing[i:i + chunk_size] for i in range(0, len(missing), chunk_size)]
+        samples = plan.sample_values() if plan.kind == "sample" else None
+        n_done = int(done.sum())
+        if report and 0 < n_done < total:
+            report(f"resuming: {n_done} of {total} points were computed by an earlier run; computing the other {total - n_done}")
+        if progress:
+            progress(n_done, total)
+
+        if chunks:
+            if client is not None:
+                _run_dask(design, plan, chunks, samples, store, client, n_done, total, progress)
+            else:
+                for idx in chunks:
+                    changes = plan.points(idx, samples)
+                    cb = (lambda k, base=n_done: progress(base + k, total)) if progress else None
+                    vals = solve_chunk(design, changes, n_workers=n_workers, progress=cb)
+                    store.write(idx, vals)
+                    n_done += len(idx)
+                    if progress:
+                        progress(n_done, total)
+
+        ds = assemble(design, plan, store.read_all(), digest)
+        if out is not None:
+            _write_final(ds, out)
+            store.remove()
+        return ds
 
 
 def _run_dask(design, plan, chunks, samples, store, client, n_done, total, progress):
