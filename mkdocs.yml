@@ -57,7 +57,9 @@ nav:
       - Design studies: studies.md
       - Validation against the paper: validation.md
       - Performance: performance.md
+      - The web app: app.md
       - Architecture: architecture.md
+      - "Operating the robot: protocol and twin": protocol.md
   - API reference:
       - Overview: api/index.md
       - Simulating one design: api/simulate.md

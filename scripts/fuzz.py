@@ -2,10 +2,11 @@
 
     python scripts/fuzz.py --cases 10000 [--workers 2] [--seed 0] [--timeout 60]
 
-Cases are split over the surfaces (design files 55 %, CLI flags 12 %, calibration CSVs 13 %,
-output names and paths 10 %, corner designs 10 %) and run in worker processes; a case that has not ended after --timeout
-seconds is killed and counted as a hang. Prints, per surface and in all: cases, results, clean
-errors, tracebacks, hangs, NaN without a status, and the seeds of every defect (rerun one with
+Cases are split over the surfaces (design files 45 %, CLI flags 12 %, calibration CSVs 13 %,
+output names and paths 10 %, corner designs 10 %, radio-protocol byte streams 5 %, web-studio
+requests 5 %) and run in worker processes; a case that has not ended after --timeout seconds is
+killed and counted as a hang. Prints, per surface and in all: cases, results, clean errors,
+tracebacks, hangs, NaN without a status, and the seeds of every defect (rerun one with
 ``tests.fuzzing.SURFACES[surface](seed, folder)``). Exit status 1 when any defect was found.
 """
 
@@ -21,7 +22,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-SHARE = {"design": 0.55, "cli": 0.12, "csv": 0.13, "output": 0.10, "corner": 0.10}
+SHARE = {"design": 0.45, "cli": 0.12, "csv": 0.13, "output": 0.10, "corner": 0.10, "frame": 0.05, "form": 0.05}
 
 
 def _worker(jobs, results, folder):

@@ -3,8 +3,9 @@
 Used by ``tests/property/test_fuzz.py`` (a small run in CI) and ``scripts/fuzz.py`` (a large
 run that prints the counts). A case is generated from a seed (``random.Random``), so a failure
 is reproduced by its seed alone. Surfaces: design files (TOML text), CLI flags, calibration
-CSVs, output names and paths (a design's name, ``--out``), corner designs. Each case ends in one
-of the outcomes of :data:`OUTCOMES`.
+CSVs, output names and paths (a design's name, ``--out``), corner designs, the radio protocol's
+byte streams (``frame``), the web studio's requests (``form``). Each case ends in one of the
+outcomes of :data:`OUTCOMES`.
 """
 
 from __future__ import annotations
@@ -375,3 +376,246 @@ def run_corner_case(seed: int, folder: Path) -> Outcome:
 
 
 SURFACES["corner"] = run_corner_case
+
+
+def frame_stream(seed: int):
+    """A byte stream for the protocol decoder: valid frames of random messages (some replayed),
+    damaged frames (bit flips, truncations, bad lengths), random garbage and start bytes, in a
+    random order. Returns (stream, the intact frames in order as (seq, message))."""
+    from magswim.operator import protocol as P
+
+    r = random.Random(seed)
+
+    def message():
+        cls = r.choice(list(P.MESSAGES.values()))
+        kw = {}
+        for f in cls.FIELDS:
+            if f.code == "?":
+                kw[f.name] = r.random() < 0.5
+            elif f.div:
+                kw[f.name] = r.choice([f.lo, f.hi, r.uniform(f.lo, f.hi)])
+            else:
+                kw[f.name] = r.choice([int(f.lo), int(f.hi), r.randint(int(f.lo), int(f.hi))])
+        if cls is P.Ack:
+            kw["reason"] = 0 if kw["ok"] else r.randint(1, max(P.REASONS))
+        if cls is P.Telemetry:
+            kw["flags"] &= P.FLAGS_MASK
+        return cls(**kw)
+
+    stream, intact = bytearray(), []
+    for _ in range(r.randint(0, 30)):
+        what = r.randrange(8)
+        if what <= 2:  # a valid frame, sometimes sent twice (a replay)
+            seq, m = r.randrange(P.SEQ_MODULO), message()
+            f = P.encode(m, seq)
+            copies = 2 if r.random() < 0.2 else 1
+            stream += f * copies
+            intact += [(seq, m)] * copies
+        elif what == 3:  # a damaged frame
+            f = bytearray(P.encode(message(), r.randrange(P.SEQ_MODULO)))
+            kind = r.randrange(3)
+            if kind == 0:
+                i = r.randrange(len(f))
+                f[i] ^= 1 << r.randrange(8)
+            elif kind == 1:
+                f = f[:r.randrange(len(f))]
+            else:
+                f[5] = r.randrange(256)
+            stream += f
+        elif what == 4:
+            stream += bytes(r.randrange(256) for _ in range(r.randrange(1, 200)))
+        elif what == 5:
+            stream += bytes([P.START]) * r.randrange(1, 70)
+        elif what == 6:  # a header that promises a payload, then garbage
+            stream += bytes([P.START, P.VERSION, r.choice(list(P.MESSAGES)), 0, 0, r.randrange(64)])
+        else:
+            stream += bytes(r.choice([0x00, 0xFF, P.START, P.VERSION]) for _ in range(r.randrange(1, 50)))
+    return bytes(stream), intact
+
+
+def run_frame_case(seed: int, folder: Path) -> Outcome:
+    """Feed the case's stream (frame_stream) to a protocol Decoder in random chunks: it must never
+    raise, keep less than a frame between feeds, decode every intact frame in order (unless a
+    CRC-colliding false frame swallowed one), and give only messages that encode back to
+    themselves; the link's replay rule must pass each sequence number once. One case in four
+    also builds a message, or checks a commanded rpm, from a hostile value: a result or a
+    magswim error."""
+    from magswim.operator import protocol as P
+    from magswim.operator.predict import check_rpm
+
+    r = random.Random(seed ^ 0x5EED)
+
+    def run():
+        if r.random() < 0.25:
+            value = _value(r, "rpm", 300.0)
+            target = r.choice(["SetSpeed", "Ping", "Telemetry", "check_rpm"])
+            if target == "SetSpeed":
+                P.encode(P.SetSpeed(value), 0)
+            elif target == "Ping":
+                P.encode(P.Ping(value), 0)
+            elif target == "Telemetry":
+                P.encode(P.Telemetry(0, 0, value, 3.7, 1.0, -60, 0, 0, 0), 0)
+            else:
+                check_rpm(value, 540.0)
+            return "result", target
+        stream, intact = frame_stream(seed)
+        d = P.Decoder()
+        out = []
+        i = 0
+        while i < len(stream):
+            n = r.randint(1, 128)
+            out += d.feed(stream[i:i + n])
+            if d.buffered >= P.MAX_FRAME:
+                return "traceback", f"decoder buffer {d.buffered} bytes after a feed"
+            i += n
+        it = iter(out)
+        missing = sum(1 for f in intact if not any(f == g for g in it))  # intact frames, in order
+        spurious = sum(1 for g in out if g not in intact)
+        if missing > spurious:
+            return "traceback", f"{missing} intact frames not decoded ({spurious} false frames)"
+        for seq, m in out:
+            if P.Decoder().feed(P.encode(m, seq)) != [(seq, m)]:
+                return "traceback", f"{m!r} does not round-trip"
+        g = P.ReplayGuard()
+        accepted = [seq for seq, _ in out if g.accept(seq)]
+        if len(set(accepted)) != len(accepted) and len(out) <= g.window:
+            return "traceback", "the replay guard passed a sequence number twice"
+        return "result", f"{len(out)} frames, {sum(d.errors.values())} refused, {d.skipped} bytes skipped"
+
+    return _timed(run)
+
+
+SURFACES["frame"] = run_frame_case
+
+
+_FORM_APPS: dict = {}
+
+
+def _form_client(folder: Path):
+    """One web app (on ``folder/form-data``) and its TestClient per process and folder; every
+    case is a new browser session (the app drops idle ones), so rate limits never decide a case."""
+    key = str(folder)
+    if key not in _FORM_APPS:
+        import warnings
+
+        with warnings.catch_warnings():  # Starlette asks for httpx2, which the project does not use yet
+            warnings.filterwarnings("ignore", message=".*httpx.*")
+            from fastapi.testclient import TestClient
+
+        from magswim.web import create_app
+
+        app = create_app(folder / "form-data", max_sessions=4, session_idle_s=0.0, solver_processes=0)
+        _FORM_APPS[key] = TestClient(app, base_url="http://127.0.0.1", raise_server_exceptions=False)
+    return _FORM_APPS[key]
+
+
+def _json_safe(v, r: random.Random):
+    if v is _NESTED:
+        d = r.choice([10, 100, 500])
+        out = 1
+        for _ in range(d):
+            out = [out]
+        return out
+    if isinstance(v, float) and not math.isfinite(v):
+        return r.choice(["nan", "inf", "-inf", 1e308])
+    return v
+
+
+def form_request(seed: int) -> tuple[str, dict | bytes, dict]:
+    """A request the web studio could be sent: (path, JSON body or raw bytes, headers). Mostly the
+    prototype's form with 1-4 fields typed as a user (or an attacker) might, sometimes a hostile
+    name, an unknown field, a wrong shape, a truncated body, or an upload of a damaged design file."""
+    import json
+
+    from magswim.web.studio import SPECS, form_values
+
+    r = random.Random(seed)
+    values = {p: t["exact"] for p, t in form_values(magswim.Design(name="proto"))["values"].items()}
+    paths = list(SPECS)
+    for _ in range(r.randint(1, 4)):
+        p = r.choice(paths)
+        spec = SPECS[p]
+        kind = r.randrange(6)
+        if kind == 0:
+            values[p] = r.choice(_HOSTILE_STRINGS)
+        elif kind == 1:
+            values[p] = f"{10 ** r.uniform(-6, 6):.4g}"  # a number typed in the shown unit
+        elif kind == 2:
+            values[p] = r.choice(["", " ", "auto", "1, -1, 1, -1", "[1,-1]", "repulsive", "dipole", "-0", "1e400"])
+        elif kind == 3:
+            values[p] = _json_safe(_value(r, spec.display or spec.unit, None), r)
+        elif kind == 4:
+            values[p] = f"{r.uniform(-1, 100):.3g} {r.choice(_UNITS)}".strip()
+        else:
+            values[p] = "".join(chr(r.randrange(1, 0x3000)) for _ in range(r.randint(1, 30)))
+    body: dict = {"values": values, "name": r.choice(["proto", *_HOSTILE_NAMES]) if r.random() < 0.3 else "proto"}
+    what = r.randrange(20)
+    if what == 0:
+        body["values"][r.choice(["flap.lenght", "x", "flap", "", "é.é"])] = "1"
+    elif what == 1:
+        body["values"] = r.choice([[1, 2], "flap.length=1", None, 5, {"a": {"b": 1}}])
+    elif what == 2:
+        raw = json.dumps(body).encode()
+        return "/api/design/evaluate", raw[: r.randrange(1, len(raw))], {"content-type": "application/json"}
+    elif what == 3:
+        return "/api/design/upload", design_text(seed).encode("utf-8", "replace"), {
+            "x-filename": r.choice(["d.toml", "../../x.toml", "a%00b.toml", "%2e%2e", "x" * 300])}
+    elif what == 4:
+        return "/api/export", {**body, "kind": r.choice(["toml", "csv", "exe", None])}, {}
+    elif what == 5:
+        return "/api/sweep", {**body, "vary": r.choice([["drive.frequency=2Hz:3Hz:1Hz"], ["flap.length=1:2:0"],
+                                                        ["x=1"], "drive.frequency=1Hz", [5], []])}, {}
+    elif what == 6:
+        body["name"] = "".join(r.choice("ab/.\\[]_- \u00e9\u202e\x00") for _ in range(r.randint(0, 300)))
+    return "/api/design/evaluate", body, {}
+
+
+def _judge_response(res, folder: Path) -> tuple[str, str]:
+    """200 with the expected shape: a result (an 'ok' one with finite outputs); 4xx with one JSON
+    message: a clean error; anything else (5xx, no JSON, a traceback, a file written outside the
+    data folder): a defect."""
+    import json
+
+    try:
+        body = res.json()
+    except ValueError:
+        return "traceback", f"HTTP {res.status_code}, not JSON: {res.text[:150]}"
+    text = json.dumps(body)[:100_000]
+    if "Traceback" in text or 'File "/' in text:
+        return "traceback", text[:200]
+    if res.status_code >= 500:
+        return "traceback", f"HTTP {res.status_code}: {text[:180]}"
+    if res.status_code >= 400:
+        ok = isinstance(body, dict) and set(body) == {"error"} and isinstance(body["error"], str) and body["error"]
+        return ("clean_error", body["error"][:200]) if ok else ("traceback", f"HTTP {res.status_code}: {text[:180]}")
+    if "url" in body and not str(body["url"]).startswith("/files/"):
+        return "traceback", f"a file outside the data folder: {body['url'][:100]}"
+    result = body.get("result") if isinstance(body, dict) else None
+    if isinstance(result, dict) and result.get("ok"):
+        vals = {o["name"]: o["value"] for o in result["outputs"]}
+        if any(vals.get(k) is None for k in ("thrust_per_flap_N", "peak_torque_moving_Nm", "amplitude_m")):
+            return "nan_without_status", "an ok result with an output missing"
+    elif isinstance(result, dict) and not result.get("message"):
+        return "nan_without_status", f"status {result.get('status')} without a message"
+    return "result", str(body.get("valid", body.get("state", "")))[:40]
+
+
+def run_form_case(seed: int, folder: Path) -> Outcome:
+    """Send the case's request (:func:`form_request`) to the web studio (FastAPI's TestClient):
+    it must end in a result or a JSON error with one message, never a 5xx, a traceback or a
+    file outside the app's data folder."""
+
+    def run():
+        client = _form_client(folder)
+        client.cookies.clear()  # a new browser session
+        path, body, headers = form_request(seed)
+        if isinstance(body, bytes):
+            res = client.post(path, content=body, headers=headers)
+        else:
+            res = client.post(path, json=body, headers=headers)
+        return _judge_response(res, folder)
+
+    return _timed(run)
+
+
+SURFACES["form"] = run_form_case

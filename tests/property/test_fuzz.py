@@ -20,7 +20,8 @@ def _check(outcome):
 
 
 @pytest.mark.filterwarnings("ignore::magswim.MagswimWarning")  # files that leave tables out (by design)
-@pytest.mark.parametrize("surface,n", [("design", 400), ("csv", 150), ("cli", 40), ("output", 40), ("corner", 20)])
+@pytest.mark.parametrize("surface,n", [("design", 400), ("csv", 150), ("cli", 40), ("output", 40), ("corner", 20),
+                                       ("frame", 100), ("form", 60)])
 def test_every_input_ends_in_a_result_or_a_clean_error(surface, n, tmp_path_factory):
     folder = tmp_path_factory.mktemp(surface)
 

@@ -273,6 +273,7 @@ def test_restart_discards_a_different_partial_sweep(tmp_path, base):
     d = S.partial_dir(out)
     d.mkdir()
     (d / "manifest.json").write_text(json.dumps({"format": 1, "hash": "other"}))
+    np.savez(d / "chunk-000000000000.npz", index=np.array([0]), sweep_hash=np.array("other"))  # a point of it
     with pytest.raises(SweepError, match="--restart"):
         S.sweep(base, vary=["drive.frequency=5"], out=out, n_workers=1)
     ds = S.sweep(base, vary=["drive.frequency=5"], out=out, n_workers=1, restart=True)
