@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import types
 import gzip
 import json
 import logging
@@ -216,29 +217,6 @@ def create_app(data: str | Path = "magswim-data", *, host: str = "127.0.0.1", ma
     consoles = ConsoleRoutes(folder, sessions)
     api.state.consoles = consoles
 
-    # ---------------------------------------------------------------- errors as JSON
-    @api.exception_handler(ApiError)
-    async def _api_error(request, exc: ApiError):
-        return _error(exc.status, exc.message)
-
-    @api.exception_handler(MagswimError)
-    async def _magswim_error(request, exc: MagswimError):
-        return _error(503 if isinstance(exc, SolverError) else 400, str(exc))
-
-    @api.exception_handler(StarletteHTTPException)
-    async def _http_error(request, exc: StarletteHTTPException):
-        text = {404: "not found", 405: "method not allowed"}.get(exc.status_code, str(exc.detail))
-        return _error(exc.status_code, text)
-
-    @api.exception_handler(RequestValidationError)
-    async def _validation_error(request, exc):
-        return _error(422, "request: parameters of the wrong form")
-
-    @api.exception_handler(Exception)
-    async def _internal(request, exc: Exception):
-        log.exception("internal error on %s", request.url.path)
-        return _error(500, f"internal error ({type(exc).__name__}); the server's log has the details")
-
     # ---------------------------------------------------------------- sessions
     def session_of(request: Request, response: Response | None = None, kind: str = "other") -> Session:
         s = sessions.get(request.cookies.get(COOKIE))
@@ -265,6 +243,61 @@ def create_app(data: str | Path = "magswim-data", *, host: str = "127.0.0.1", ma
 
     api.state.session_of = session_of
 
+    ctx = types.SimpleNamespace(folder=folder, solver=solver, sessions=sessions, sweeps=sweeps,
+                                session_of=session_of, plotly_js=plotly_js)
+    _add_error_handlers(api)
+    _add_pages(api, ctx)
+    _add_studio_routes(api, ctx)
+    _add_sweep_routes(api, ctx)
+
+    async def socket_session(ws: WebSocket) -> Session | None:
+        """The session of a websocket (it must have one: the page made it), or close it (1008)."""
+        s = sessions.get(ws.cookies.get(COOKIE))
+        if s is None or s.sockets >= L.MAX_SOCKETS_PER_SESSION:
+            await ws.close(code=1008, reason="no session, or too many sockets: reload the page")
+            return None
+        s.sockets += 1
+        return s
+
+    api.state.socket_session = socket_session
+    consoles.add_routes(api, session_of, socket_session, json_body, ApiError)
+
+    hosts = None if host in ("0.0.0.0", "::", "") else (LOOPBACK | {host.lower(), f"[{host.lower()}]"})
+    guard = Guard(GZipMiddleware(api, minimum_size=2000), hosts, L.MAX_UPLOAD_BYTES + 4096)
+    guard.state = api.state  # the sessions, the data folder, the sweeps (for tests and embedding)
+    return guard
+
+
+
+def _add_error_handlers(api) -> None:
+    """Every error the app answers is JSON with a one-line message; no traceback reaches the browser."""
+    # ---------------------------------------------------------------- errors as JSON
+    @api.exception_handler(ApiError)
+    async def _api_error(request, exc: ApiError):
+        return _error(exc.status, exc.message)
+
+    @api.exception_handler(MagswimError)
+    async def _magswim_error(request, exc: MagswimError):
+        return _error(503 if isinstance(exc, SolverError) else 400, str(exc))
+
+    @api.exception_handler(StarletteHTTPException)
+    async def _http_error(request, exc: StarletteHTTPException):
+        text = {404: "not found", 405: "method not allowed"}.get(exc.status_code, str(exc.detail))
+        return _error(exc.status_code, text)
+
+    @api.exception_handler(RequestValidationError)
+    async def _validation_error(request, exc):
+        return _error(422, "request: parameters of the wrong form")
+
+    @api.exception_handler(Exception)
+    async def _internal(request, exc: Exception):
+        log.exception("internal error on %s", request.url.path)
+        return _error(500, f"internal error ({type(exc).__name__}); the server's log has the details")
+
+
+def _add_pages(api, ctx) -> None:
+    """The page, its static files, the local Plotly.js, downloads from the data folder."""
+    session_of, plotly_js = ctx.session_of, ctx.plotly_js
     # ---------------------------------------------------------------- pages and static files
     @api.get("/", include_in_schema=False)
     async def index(request: Request):
@@ -295,6 +328,10 @@ def create_app(data: str | Path = "magswim-data", *, host: str = "127.0.0.1", ma
         return FileResponse(path, media_type=None, filename=path.name,
                             headers={"cache-control": "no-store"})
 
+
+def _add_studio_routes(api, ctx) -> None:
+    """The design studio's API: schema, designs, evaluate, save, export, compare."""
+    folder, solver, session_of = ctx.folder, ctx.solver, ctx.session_of
     # ---------------------------------------------------------------- studio
     @api.get("/api/schema")
     async def get_schema(request: Request):
@@ -429,6 +466,10 @@ def create_app(data: str | Path = "magswim-data", *, host: str = "127.0.0.1", ma
             sides.append(_form(side))
         return _json(await solver.run(compare_json, *sides))
 
+
+def _add_sweep_routes(api, ctx) -> None:
+    """Sweeps: start, status, list, and their progress over a websocket."""
+    folder, sweeps, session_of = ctx.folder, ctx.sweeps, ctx.session_of
     # ---------------------------------------------------------------- sweeps
     @api.post("/api/sweep")
     async def start_sweep(request: Request):
@@ -458,7 +499,7 @@ def create_app(data: str | Path = "magswim-data", *, host: str = "127.0.0.1", ma
 
     @api.websocket("/ws/sweep/{jid}")
     async def sweep_socket(ws: WebSocket, jid: str):
-        s = await socket_session(ws)
+        s = await api.state.socket_session(ws)
         if s is None:
             return
         try:
@@ -489,23 +530,6 @@ def create_app(data: str | Path = "magswim-data", *, host: str = "127.0.0.1", ma
             pass
         finally:
             s.sockets -= 1
-
-    async def socket_session(ws: WebSocket) -> Session | None:
-        """The session of a websocket (it must have one: the page made it), or close it (1008)."""
-        s = sessions.get(ws.cookies.get(COOKIE))
-        if s is None or s.sockets >= L.MAX_SOCKETS_PER_SESSION:
-            await ws.close(code=1008, reason="no session, or too many sockets: reload the page")
-            return None
-        s.sockets += 1
-        return s
-
-    api.state.socket_session = socket_session
-    consoles.add_routes(api, session_of, socket_session, json_body, ApiError)
-
-    hosts = None if host in ("0.0.0.0", "::", "") else (LOOPBACK | {host.lower(), f"[{host.lower()}]"})
-    guard = Guard(GZipMiddleware(api, minimum_size=2000), hosts, L.MAX_UPLOAD_BYTES + 4096)
-    guard.state = api.state  # the sessions, the data folder, the sweeps (for tests and embedding)
-    return guard
 
 
 def _put_latest(queue: asyncio.Queue, item) -> None:
