@@ -206,7 +206,9 @@ def _line(label: str, st: Counts, b95: float) -> str:
             f"{l95 / b95:.1f} x the single-session p95")
 
 
-async def main_async(a, base: str, pid: int) -> None:
+async def main_async(a, base: str, pid: int) -> int:
+    """Run the check and print it; returns the number of defects (errors, unanswered updates,
+    sessions that saw no telemetry): the script's exit status is 1 when there is any."""
     # the baseline: one session alone, updates back to back
     await session(base, 5, Counts(), 0, console=False)  # warm-up
     base_stats = Counts()
@@ -252,6 +254,11 @@ async def main_async(a, base: str, pid: int) -> None:
         print(_line(f"round {k} of the console phase ({w:.0f} s)", ld, b95))
         print(f"    memory: {pk:.0f} MB at the peak, {af:.0f} MB after ({af - after:+.0f} MB since round 1: "
               f"what round 1 kept is reused, not grown)")
+    unanswered = (n - len(studio.latencies)) + sum(n - len(r[0].latencies) for r in rounds)
+    defects = len(errors) + unanswered + load.silent_sessions
+    print(f"  defects: {defects} ({len(errors)} errors, {unanswered} updates unanswered, "
+          f"{load.silent_sessions} sessions without telemetry)")
+    return defects
 
 
 def main() -> int:
@@ -285,14 +292,14 @@ def main() -> int:
                         print(f"the app did not start: {proc.stderr.read()[-500:] if proc.poll() is not None else 'timeout'}")
                         return 1
                     time.sleep(0.2)
-            asyncio.run(main_async(a, f"http://127.0.0.1:{port}", proc.pid))
+            defects = asyncio.run(main_async(a, f"http://127.0.0.1:{port}", proc.pid))
         finally:
             proc.terminate()
             try:
                 proc.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 proc.kill()
-    return 0
+    return 1 if defects else 0
 
 
 if __name__ == "__main__":

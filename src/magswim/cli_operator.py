@@ -43,8 +43,13 @@ class OptionError(MagswimError, ValueError):
 
 def _number(option: str, value: float, lo: float, hi: float, unit: str) -> float:
     if not math.isfinite(value) or not lo < value <= hi:
-        raise OptionError(f"{option}: must be a number above {lo:g} and at most {hi:g} {unit}; instead received {value!r}")
+        u = f" {unit}" if unit else ""
+        raise OptionError(f"{option}: must be a number above {lo:g} and at most {hi:g}{u}; instead received {value!r}")
     return value
+
+
+#: the longest one wait of ``replay --speed`` [s] (a year: time.sleep refuses an unbounded one)
+_MAX_SLEEP_S = 365 * 86400.0
 
 
 def parse_rpm(text: str) -> float:
@@ -228,7 +233,7 @@ def replay_cmd(
             if speed is not None:
                 delay = start + (row.t - t_first) / speed - time.monotonic()
                 if delay > 0:
-                    time.sleep(delay)
+                    time.sleep(min(delay, _MAX_SLEEP_S))  # finite: the log's t is bounded, --speed may be tiny
             if row.kind == "telemetry":
                 _say(_line(row.t, row.data, None))
             else:

@@ -34,3 +34,15 @@ def wait_for(predicate, timeout=5.0, step=0.01):
         if v or time.monotonic() > end:
             return v
         time.sleep(step)
+
+
+def charge_balance(rows, drive):
+    """(charge the reported state of charge fell by, integral of the reported current) [C] over
+    telemetry ``rows`` (trapezoids; the electronics' draw added to the motor's)."""
+    integral = 0.0
+    for a, b in zip(rows, rows[1:]):
+        ia = a.motor_current_mA * 1e-3 + drive.electronics_A
+        ib = b.motor_current_mA * 1e-3 + drive.electronics_A
+        integral += 0.5 * (ia + ib) * (b.t_ms - a.t_ms) * 1e-3
+    drawn = (rows[0].state_of_charge - rows[-1].state_of_charge) * drive.capacity_C
+    return drawn, integral

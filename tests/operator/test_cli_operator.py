@@ -54,3 +54,25 @@ def test_bad_input_is_a_one_line_error(args, words, tmp_path):
     assert len(lines) == 1 and lines[0].startswith("error:"), res.output
     for w in words:
         assert w in lines[0], (w, lines[0])
+
+
+def test_replay_of_a_log_with_absurd_times_is_a_one_line_error_not_a_traceback(tmp_path):
+    from magswim.operator.session import HEADER
+
+    path = tmp_path / "huge.csv"
+    row = ["telemetry", "0", "300.0", "281.0", "4.1", "1.0", "-60.0", "0.0", "5.9", "0", "", "", "", "", ""]
+    path.write_text(",".join(HEADER) + "\n" + ",".join(["1e300"] + row) + "\n" + ",".join(["2e300"] + row) + "\n")
+    res = _run("replay", path, "--speed", "1")
+    assert res.exit_code == 2, res.output
+    assert res.exception is None or isinstance(res.exception, SystemExit), res.exception
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), res.output
+    for w in ("huge.csv", "line 2", "t [s]", "1e300"):
+        assert w in lines[0], (w, lines[0])
+
+
+def test_replay_speed_error_has_no_stray_space():
+    res = _run("replay", "/nonexistent/session.csv", "--speed", "0")
+    assert res.exit_code == 2, res.output
+    assert "at most 1e+09; instead received 0" in res.output, res.output
+    assert " ;" not in res.output

@@ -132,3 +132,56 @@ def test_a_link_session_is_logged_as_it_happens(tmp_path):
     cmd = next(r.data for r in rows if r.kind == "set_rpm")
     assert cmd.rpm == 300.0 and cmd.ok is True
     assert all(0 <= r.t < 10 for r in rows)  # seconds since the log opened
+
+
+def _log_with(tmp_path, edits, n=2):
+    """A log of ``n`` telemetry rows at t = 0, 0.1, ...; ``edits``: {(row, column index): text}."""
+    with SessionLog("s.csv", folder=tmp_path) as log:
+        for i in range(n):
+            log.telemetry(_tel(i), t=0.1 * i)
+    path = tmp_path / "s.csv"
+    rows = list(csv.reader(path.open()))
+    for (r, c), text in edits.items():
+        rows[r][c] = text
+    with path.open("w", newline="") as f:
+        csv.writer(f).writerows(rows)
+    return path
+
+
+@pytest.mark.parametrize("edits,words", [
+    ({(1, 0): "1e300", (2, 0): "2e300"}, ["line 2", "'t [s]'", "0 to 1e+07 s", "1e300"]),
+    ({(1, 0): "-1"}, ["line 2", "'t [s]'", "'-1'"]),
+    ({(1, 0): "inf"}, ["line 2", "'t [s]'", "'inf'"]),
+    ({(1, 0): "5", (2, 0): "4"}, ["line 3", "'t [s]'", "previous row", "'4'"]),
+    ({(2, 2): "99999999999"}, ["line 3", "'t_robot [ms]'", "99999999999"]),
+    ({(1, 4): "1e200"}, ["line 2", "'rpm_measured [rpm]'", "0 to 6000 rpm", "1e200"]),
+    ({(1, 5): "-3"}, ["line 2", "'battery [V]'", "'-3'"]),
+    ({(1, 7): "-1e9"}, ["line 2", "'rssi [dBm]'", "-1e9"]),
+    ({(1, 9): "1e9"}, ["line 2", "'motor_current [mA]'", "1e9"]),
+    ({(1, 10): "-1"}, ["line 2", "'flags'", "'-1'"]),
+])
+def test_every_value_of_a_log_is_bounded_with_a_one_line_error(tmp_path, edits, words):
+    path = _log_with(tmp_path, edits)
+    with pytest.raises(SessionError) as e:
+        list(replay(path))
+    msg = str(e.value)
+    assert "\n" not in msg and str(path) in msg
+    for w in words:
+        assert w in msg, (w, msg)
+    with pytest.raises(SessionError):
+        Replayer(path)
+
+
+def test_a_command_row_is_bounded_too(tmp_path):
+    with SessionLog("s.csv", folder=tmp_path) as log:
+        log.command(CommandRecord(0.0, "set_rpm", 300.0, 7, True, 0), t=0.5)
+    path = tmp_path / "s.csv"
+    good = list(csv.reader(path.open()))
+    assert [r.kind for r in replay(path)] == ["set_rpm"]
+    for col, text in ((12, "1e300"), (12, "-5"), (13, "70000"), (15, "300")):
+        rows = [list(r) for r in good]
+        rows[1][col] = text
+        with path.open("w", newline="") as f:
+            csv.writer(f).writerows(rows)
+        with pytest.raises(SessionError, match=f"line 2: column '{HEADER[col].replace('[', '.').replace(']', '.')}'.*{text}"):
+            list(replay(path))

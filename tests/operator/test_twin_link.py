@@ -1,6 +1,7 @@
 """The digital twin and the console's link over real byte streams (loopback TCP, a pty)."""
 
 import os
+import re
 import socket
 import time
 
@@ -13,7 +14,7 @@ from magswim.operator.link import (CommandError, LinkError, RobotLink, SocketTra
 from magswim.operator.predict import ModelPredictor
 from magswim.operator.twin import Twin, TwinError
 
-from .conftest import wait_for
+from .conftest import charge_balance, wait_for
 
 
 def _link(**kw):
@@ -64,12 +65,7 @@ def test_charge_drawn_equals_the_integral_of_current(prototype_design):
     rows = [r for r in rows if r.rpm_command == 300]
     assert len(rows) > 50
     drv = R.Drive.of(prototype_design)
-    integral = 0.0
-    for a, b in zip(rows, rows[1:]):
-        ia = a.motor_current_mA * 1e-3 + drv.electronics_A
-        ib = b.motor_current_mA * 1e-3 + drv.electronics_A
-        integral += 0.5 * (ia + ib) * (b.t_ms - a.t_ms) * 1e-3
-    drawn = (rows[0].state_of_charge - rows[-1].state_of_charge) * drv.capacity_C
+    drawn, integral = charge_balance(rows, drv)
     assert integral > 1.0  # coulombs: enough to compare
     assert drawn == pytest.approx(integral, rel=0.02)
     assert q1 - q0 >= integral * 0.98  # the twin's own count covers at least the window seen
@@ -85,7 +81,13 @@ def test_drop_link_failsafe_stops_the_motor_link_lost_then_recovers():
         twin = link.transport.twin
         twin.drop_link(2.0)
         assert wait_for(lambda: "link_lost" in states, 3), states
-        assert any(a.startswith("link_lost:") for a in link.alarms())
+        lost = [a for a in link.alarms() if a.startswith("link_lost:")]
+        assert lost, link.alarms()
+        # it says what happened, from the last telemetry before the loss
+        assert re.fullmatch(r"link_lost: link lost \d+\.\d s ago \(no telemetry for more than 0\.8 s\); the robot was "
+                            r"running at (2\d\d) rpm \(command 300 rpm\), so its failsafe stops it after 1\.0 s without "
+                            r"commands; set the speed again once the link is back", lost[0]), lost[0]
+        assert "stopped by itself" not in lost[0]
         assert wait_for(lambda: link.state == "connected", 4), link.state  # the radio is back
         tel = wait_for(lambda: (t := link.latest()) and t.has(P.FLAG_FAILSAFE) and t, 2)
         assert tel and tel.rpm_command == 0  # the twin stopped the motor by itself
@@ -99,6 +101,16 @@ def test_drop_link_failsafe_stops_the_motor_link_lost_then_recovers():
     finally:
         link.close()
     assert link.state == "closed"
+
+
+def test_link_lost_with_the_motor_stopped_says_so():
+    with _link(speedup=2, link_timeout_s=0.5, heartbeat_s=0.05, link_lost_s=0.4) as link:
+        assert wait_for(link.latest, 2)
+        link.transport.twin.drop_link(1.5)
+        lost = wait_for(lambda: [a for a in link.alarms() if a.startswith("link_lost:")], 3)
+        assert lost, link.alarms()
+        assert re.fullmatch(r"link_lost: link lost \d+\.\d s ago \(no telemetry for more than 0\.4 s\); "
+                            r"the motor was stopped", lost[0]), lost[0]
 
 
 def test_a_live_console_keeps_the_failsafe_quiet():

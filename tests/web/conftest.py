@@ -7,6 +7,7 @@ import pytest
 pytest.importorskip("fastapi", reason="the web app needs fastapi (a dependency of magswim)")
 pytest.importorskip("httpx", reason="FastAPI's TestClient needs httpx (the test extra)")
 
+import contextlib  # noqa: E402
 import warnings  # noqa: E402
 
 with warnings.catch_warnings():  # Starlette asks for httpx2, which this project does not use yet
@@ -15,6 +16,18 @@ with warnings.catch_warnings():  # Starlette asks for httpx2, which this project
 
 #: requests name the loopback address, as a browser of `magswim app` does
 BASE = "http://127.0.0.1"
+
+
+@contextlib.contextmanager
+def browser_client(app, base_url: str = BASE, *, lifespan: bool = True, **kwargs):
+    """A TestClient that opens the page first, as a browser does: the page makes its session (the
+    API refuses a request without one). ``lifespan=False``: another browser of an app a client
+    already runs (the app's shutdown, at the end of a lifespan, closes every session)."""
+    c = TestClient(app, base_url=base_url, **kwargs)
+    with c if lifespan else contextlib.closing(c):
+        r = c.get("/")
+        assert r.status_code == 200, r.text[:200]
+        yield c
 
 
 def prototype_form(client) -> dict:
@@ -37,14 +50,14 @@ def app(data_dir):
 
 @pytest.fixture(scope="module")
 def client(app):
-    with TestClient(app, base_url=BASE) as c:
+    with browser_client(app) as c:
         yield c
 
 
 @pytest.fixture()
 def fresh_client(app):
     """A second browser (its own session and rate limits)."""
-    with TestClient(app, base_url=BASE) as c:
+    with browser_client(app, lifespan=False) as c:
         yield c
 
 

@@ -11,7 +11,7 @@ from fastapi.testclient import TestClient
 import magswim
 from magswim.design.schema import SECTIONS
 
-from .conftest import BASE, prototype_form
+from .conftest import BASE, browser_client, prototype_form
 
 
 def evaluate(client, values, name="proto"):
@@ -160,7 +160,7 @@ def test_no_traceback_reaches_the_browser(tmp_path, monkeypatch):
 
     monkeypatch.setattr(studio, "evaluate", boom)
     app = create_app(tmp_path, solver_processes=0)  # solved in this process, where the patch is
-    with TestClient(app, base_url=BASE, raise_server_exceptions=False) as c:
+    with browser_client(app, raise_server_exceptions=False) as c:
         r = c.post("/api/design/evaluate", json={"values": {}})
     msg = assert_clean_error(r, 500)
     assert "secret" not in msg and msg.startswith("internal error (RuntimeError)")
@@ -199,26 +199,29 @@ HOSTILE = [
 
 @pytest.mark.parametrize("text,words", HOSTILE)
 def test_a_hostile_upload_is_a_clean_error(client, text, words):
-    r = client.post("/api/design/upload", content=text.encode(), headers={"x-filename": "../../evil%00.toml"})
+    r = client.post("/api/design/upload", content=text.encode(), headers={"content-type": "application/toml", "x-filename": "../../evil%00.toml"})
     msg = assert_clean_error(r, 400)
     assert words in msg
     assert "../" not in msg and "\x00" not in msg  # the name was made safe (evil.toml)
 
 
+TOML = {"content-type": "application/toml"}
+
+
 def test_upload_bounds(client):
     big = b"#" * (1_000_001)
-    assert "at most 1,000,000 bytes" in assert_clean_error(client.post("/api/design/upload", content=big), 413)
+    assert "at most 1,000,000 bytes" in assert_clean_error(client.post("/api/design/upload", content=big, headers=TOML), 413)
     huge = b"#" * 3_000_000
-    assert_clean_error(client.post("/api/design/upload", content=huge), 413)
-    assert "not UTF-8" in assert_clean_error(client.post("/api/design/upload", content=b"name = '\xff'\n"), 400)
+    assert_clean_error(client.post("/api/design/upload", content=huge, headers=TOML), 413)
+    assert "not UTF-8" in assert_clean_error(client.post("/api/design/upload", content=b"name = '\xff'\n", headers=TOML), 400)
 
 
 def test_an_uploaded_design_opens_in_the_form(client):
     text = magswim.design.io.design_to_toml(magswim.Design(name="mine").with_changes({"flap.length": "22 mm"}))
-    r = client.post("/api/design/upload", content=text.encode(), headers={"x-filename": "mine.toml"})
+    r = client.post("/api/design/upload", content=text.encode(), headers={"content-type": "application/toml", "x-filename": "mine.toml"})
     assert r.status_code == 200, r.text
     assert r.json()["values"]["flap.length"]["text"] == "22"
-    part = client.post("/api/design/upload", content=b'[flap]\nlength = "21 mm"\n', headers={"x-filename": "part.toml"}).json()
+    part = client.post("/api/design/upload", content=b'[flap]\nlength = "21 mm"\n', headers={"content-type": "application/toml", "x-filename": "part.toml"}).json()
     assert part["name"] == "part" and any("[magnets]" in n for n in part["notes"])
 
 
@@ -307,7 +310,7 @@ def test_a_sweep_reports_its_progress_over_a_websocket(fresh_client, data_dir):
     assert (data_dir / "sweeps" / got["file"]).is_file()
     assert fresh_client.get(got["url"]).status_code == 200
     assert [j["id"] for j in fresh_client.get("/api/sweeps").json()["jobs"]] == [job["id"]]
-    with TestClient(fresh_client.app, base_url=BASE) as other:  # another browser does not see it
+    with browser_client(fresh_client.app, lifespan=False) as other:  # another browser does not see it
         assert_clean_error(other.get(f"/api/sweep/{job['id']}"), 404)
         assert other.get("/api/sweeps").json()["jobs"] == []
     # two fields: one line per value of the second; the magnet kept at the tip as the length changes
@@ -340,9 +343,9 @@ def test_sessions_are_limited_in_number(tmp_path):
 
     app = create_app(tmp_path, max_sessions=2)
     clients = [TestClient(app, base_url=BASE) for _ in range(3)]
-    assert clients[0].get("/api/schema").status_code == 200
-    assert clients[1].get("/api/schema").status_code == 200
-    msg = assert_clean_error(clients[2].get("/api/schema"), 503)
+    assert clients[0].get("/").status_code == 200
+    assert clients[1].get("/").status_code == 200
+    msg = assert_clean_error(clients[2].get("/"), 503)
     assert msg.startswith("too many sessions")
     assert clients[0].get("/api/schema").status_code == 200  # the sessions held keep working
 

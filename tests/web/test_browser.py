@@ -142,6 +142,15 @@ def test_studio_live_results_and_errors(page, shots):
     pg.fill("#f-flap-length", "25")
     until(lambda: not pg.inner_text(".field[data-path='flap.length'] .msg"), what="the field's message cleared")
     assert "motor stall" in pg.inner_text(".field[data-path='drive.stall_torque'] .msg")
+    assert "motor stall" in pg.inner_text("#result-status")  # said in the status line too
+    # a value that is no number: the message speaks of the unit shown beside the field, not of SI
+    pg.fill("#f-flap-length", "abc")
+    bad = pg.locator(".field[data-path='flap.length'] .msg.error")
+    bad.wait_for(timeout=10_000)
+    assert "a plain number is read in the unit shown (mm)" in bad.inner_text()
+    assert "SI units" not in bad.inner_text()
+    pg.fill("#f-flap-length", "25")
+    until(lambda: not pg.inner_text(".field[data-path='flap.length'] .msg"), what="the field's message cleared")
     # compare with B, and a sweep with its progress bar
     pg.click("#set-b")
     pg.wait_for_selector("#compare-table tbody tr", timeout=10_000)
@@ -149,6 +158,7 @@ def test_studio_live_results_and_errors(page, shots):
     pg.fill("#sweep-vary", "drive.frequency=2Hz:6Hz:0.5Hz")
     pg.click("#sweep-run")
     until(lambda: "9 / 9 points · done" in pg.inner_text("#sweep-msg"), 30, "the sweep")
+    assert "9 ok" in pg.inner_text("#sweep-msg")  # the points per status
     assert pg.get_attribute("#sweep-progress", "value") == "9"
     pg.wait_for_selector("#sweep-plot .main-svg", timeout=10_000)
     pg.locator("header.top").scroll_into_view_if_needed()
@@ -163,7 +173,7 @@ def test_studio_live_results_and_errors(page, shots):
 
 
 def test_console_drives_the_twin_and_shows_the_failsafe(page, server, shots):
-    app, _url = server
+    _app, _url = server
     pg = page
     pg.click("#tab-console")
     pg.fill("#speedup", "50")
@@ -180,10 +190,12 @@ def test_console_drives_the_twin_and_shows_the_failsafe(page, server, shots):
     assert pg.inner_text("#pr-thrust").endswith("mN") and "min" in pg.inner_text("#pr-endurance")
     _keep(pg, shots, "console-running")
     # pull the link: the console says so, then the robot's failsafe shows when it comes back
-    links = [s.console.link for s in app.state.sessions.all() if s.console is not None and s.console.link is not None]
-    links[-1].transport.twin.drop_link(3.0)
+    assert pg.is_visible("#drop-link")  # the twin's own control, shown for the sim transport only
+    pg.fill("#drop-seconds", "3")
+    assert pg.inner_text("#drop-link") == "simulate a link dropout (3 s)"
+    pg.click("#drop-link")
     pg.wait_for_selector("#link-state.lost", timeout=5000)
-    assert "the robot stopped by itself after the timeout" in pg.inner_text("#alarms")
+    assert "link lost" in pg.inner_text("#alarms") and "failsafe stops it" in pg.inner_text("#alarms")
     pg.wait_for_selector("#link-state.connected", timeout=10_000)
     pg.wait_for_selector("#alarms li[data-code=failsafe]", timeout=5000)
     assert pg.inner_text("#tm-rpm").startswith("0 /")

@@ -7,9 +7,8 @@ from __future__ import annotations
 import time
 
 import pytest
-from fastapi.testclient import TestClient
 
-from .conftest import BASE
+from .conftest import browser_client
 from .test_api import assert_clean_error
 
 
@@ -18,7 +17,7 @@ def console(tmp_path):
     from magswim.web import create_app
 
     app = create_app(tmp_path)
-    with TestClient(app, base_url=BASE) as c:
+    with browser_client(app) as c:
         yield app, c, tmp_path
         c.post("/api/console/disconnect", json={})
 
@@ -90,7 +89,8 @@ def test_pulling_the_link_shows_the_failsafe(console):
     twin_of(app).drop_link(2.5)
     lost = wait_for(lambda: (lambda s: s if s["state"] == "link_lost" else None)(c.get("/api/console/state").json()))
     text = " ".join(a["text"] for a in lost["alarms"])
-    assert "link lost" in text and "the robot stopped by itself after the timeout" in text
+    # it says what happened: the motor was running, so the robot's failsafe stops it
+    assert "link lost" in text and "was running at" in text and "failsafe stops it" in text
     back = wait_for(lambda: (lambda s: s if s["state"] == "connected" else None)(c.get("/api/console/state").json()))
     assert "failsafe" in back["latest"]["flag_names"] and back["latest"]["rpm_command"] == 0
     assert any(a["code"] == "failsafe" for a in back["alarms"])

@@ -35,6 +35,9 @@ from . import robot as R
 BAUD_RANGE = (50, 4_000_000)
 DEFAULT_BAUD = 115200
 STATES = ("closed", "connected", "link_lost")
+#: the robot's failsafe: it stops its motor after this many seconds without a valid frame from the
+#: PC (the firmware's ``link_timeout_s``, docs/protocol.md "Timeouts"; the twin's default)
+ROBOT_FAILSAFE_S = 1.0
 
 
 class LinkError(MagswimError, RuntimeError):
@@ -481,11 +484,9 @@ class RobotLink:
         failsafe, emergency_stop, battery_cutoff."""
         out = []
         now = time.monotonic()
-        if self._state == "link_lost":
-            age = f"{now - self._last_rx:.1f} s" if self._last_rx is not None else "ever"
-            why = f"; {self._dead}" if self._dead else ""
-            out.append(f"link_lost: no telemetry for {age} (limit {self.link_lost_s:g} s){why}")
         tel = self.latest()
+        if self._state == "link_lost":
+            out.append(self._link_lost_text(now, tel))
         if tel is not None:
             drv = self.drive
             if tel.state_of_charge < R.LOW_SOC or tel.battery_V < drv.low_V or tel.has(P.FLAG_LOW_BATTERY):
@@ -502,6 +503,25 @@ class RobotLink:
             if tel.has(P.FLAG_BATTERY_CUTOFF):
                 out.append("battery_cutoff: the battery reached its cut-off voltage; the motor is off")
         return out
+
+    def _link_lost_text(self, now: float, tel: P.Telemetry | None) -> str:
+        """The link_lost alarm: how long ago, and what the robot was doing at its last telemetry."""
+        limit = f"no telemetry for more than {self.link_lost_s:g} s"
+        why = f" ({self._dead})" if self._dead else ""
+        if self._last_rx is None or tel is None:
+            return f"link_lost: link lost: no telemetry ever received ({limit}){why}"
+        head = f"link_lost: link lost {now - self._last_rx:.1f} s ago ({limit}){why}"
+        if tel.has(P.FLAG_EMERGENCY):
+            return f"{head}; the motor was stopped (emergency stop latched)"
+        if tel.has(P.FLAG_FAILSAFE):
+            return f"{head}; the motor was already stopped by the robot's failsafe"
+        if tel.rpm_command > 0:
+            return (f"{head}; the robot was running at {tel.rpm_measured:.0f} rpm (command {tel.rpm_command:.0f} rpm), "
+                    f"so its failsafe stops it after {ROBOT_FAILSAFE_S:.1f} s without commands; set the speed again "
+                    f"once the link is back")
+        if tel.rpm_measured >= 1:
+            return f"{head}; the motor was stopping (spindle at {tel.rpm_measured:.0f} rpm, no speed commanded)"
+        return f"{head}; the motor was stopped"
 
     # ------------------------------------------------------------------ callbacks
     def subscribe(self, callback: Callable[[P.Telemetry], None]) -> Callable[[], None]:

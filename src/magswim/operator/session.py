@@ -39,6 +39,9 @@ _TEL = (("t_ms", "t_robot"), ("rpm_command", "rpm_command"), ("rpm_measured", "r
         ("battery_V", "battery"), ("state_of_charge", "state_of_charge"), ("rssi_dBm", "rssi"),
         ("packet_loss", "packet_loss"), ("motor_current_mA", "motor_current"), ("flags", "flags"))
 COMMANDS = ("set_rpm", "stop", "emergency_stop")
+#: the largest ``t [s]`` a log may hold (about 116 days: far beyond any session; a larger or
+#: non-finite time cannot be scheduled or printed)
+MAX_T_S = 1e7
 
 
 class SessionError(MagswimError, ValueError):
@@ -172,6 +175,25 @@ class SessionLog:
 
 
 # ====================================================================== reading back
+def _bounded(path, line: int, col: str, text: str, v, lo, hi, unit: str = ""):
+    """``v`` (a parsed cell), refused unless ``lo <= v <= hi``."""
+    if v is not None and not lo <= v <= hi:
+        u = f" {unit}" if unit else ""
+        raise SessionError(f"session file {path}, line {line}: column {col!r}: must be from {lo:g} to {hi:g}{u}; "
+                           f"instead received {_quote(text)}")
+    return v
+
+
+def _header_of(col: str) -> str:
+    return HEADER[[c for c, _ in COLUMNS].index(col)]
+
+
+#: Telemetry field -> its protocol range (lo, hi, unit)
+_TEL_RANGE = {f.name: (f.lo, f.hi, f.unit) for f in P.Telemetry.FIELDS}
+_RPM_RANGE = {f.name: (f.lo, f.hi, f.unit) for f in P.SetSpeed.FIELDS}["rpm"]
+_ACK_RANGE = {f.name: (f.lo, f.hi, f.unit) for f in P.Ack.FIELDS}
+
+
 def _cell(path, line: int, col: str, text: str, kind: str):
     where = f"session file {path}, line {line}: column {col!r}"
     if kind == "opt_float" and text == "":
@@ -198,7 +220,10 @@ def _cell(path, line: int, col: str, text: str, kind: str):
 
 
 def replay(path) -> Iterator[Row]:
-    """The rows of a session log, in file order (a generator; errors name the line and column)."""
+    """The rows of a session log, in file order (a generator). Every value is bounded before use:
+    ``t`` finite, from 0 to :data:`MAX_T_S` s and never before the previous row's; every number
+    finite and within the protocol's range for its field. A bad row is a SessionError of one
+    line naming the file, the line, the column and the value."""
     path = Path(path)
     try:
         f = open(path, newline="", encoding="utf-8")
@@ -211,6 +236,7 @@ def replay(path) -> Iterator[Row]:
             if header is None or tuple(header) != HEADER:
                 raise SessionError(f"session file {path}: must start with the header {','.join(HEADER)}; instead "
                                    f"received {_quote(','.join(header) if header else '')}")
+            t_last = None
             for row in reader:
                 line = reader.line_num
                 if not row:
@@ -219,22 +245,33 @@ def replay(path) -> Iterator[Row]:
                     raise SessionError(f"session file {path}, line {line}: must have {len(HEADER)} columns; "
                                        f"instead received {len(row)}")
                 cell = dict(zip((c for c, _ in COLUMNS), row))
-                t = _cell(path, line, HEADER[0], cell["t"], "float")
+                t = _bounded(path, line, HEADER[0], cell["t"], _cell(path, line, HEADER[0], cell["t"], "float"),
+                             0.0, MAX_T_S, "s")
+                if t_last is not None and t < t_last:
+                    raise SessionError(f"session file {path}, line {line}: column {HEADER[0]!r}: must not be before the "
+                                       f"previous row's {t_last!r} s; instead received {_quote(cell['t'])}")
+                t_last = t
                 kind = cell["kind"]
                 if kind == "telemetry":
                     kw = {}
                     for fld, col in _TEL:
-                        kw[fld] = _cell(path, line, HEADER[[c for c, _ in COLUMNS].index(col)], cell[col],
-                                        "int" if fld in ("t_ms", "flags") else "float")
+                        name = _header_of(col)
+                        lo, hi, unit = _TEL_RANGE[fld]
+                        v = _cell(path, line, name, cell[col], "int" if fld in ("t_ms", "flags") else "float")
+                        kw[fld] = _bounded(path, line, name, cell[col], v, lo, hi, unit)
                     try:
                         data = P.Telemetry(**kw)
                     except P.ProtocolError as exc:
                         raise SessionError(f"session file {path}, line {line}: {exc}") from None
                 elif kind in COMMANDS:
-                    data = CommandRecord(t, kind, _cell(path, line, "command_rpm [rpm]", cell["command_rpm"], "opt_float"),
-                                         _cell(path, line, "seq", cell["seq"], "int"),
+                    rpm = _cell(path, line, "command_rpm [rpm]", cell["command_rpm"], "opt_float")
+                    seq = _cell(path, line, "seq", cell["seq"], "int")
+                    reason = _cell(path, line, "reason", cell["reason"], "opt_int")
+                    data = CommandRecord(t, kind, _bounded(path, line, "command_rpm [rpm]", cell["command_rpm"], rpm,
+                                                           *_RPM_RANGE),
+                                         _bounded(path, line, "seq", cell["seq"], seq, *_ACK_RANGE["seq"]),
                                          _cell(path, line, "ok", cell["ok"], "opt_bool"),
-                                         _cell(path, line, "reason", cell["reason"], "opt_int"))
+                                         _bounded(path, line, "reason", cell["reason"], reason, *_ACK_RANGE["reason"]))
                 else:
                     raise SessionError(f"session file {path}, line {line}: column 'kind' must be telemetry or one of "
                                        f"{', '.join(COMMANDS)}; instead received {_quote(kind)}")
@@ -326,7 +363,7 @@ class Replayer:
             for row in self._rows:
                 if math.isfinite(self.speed):
                     delay = start + (row.t - t_first) / self.speed - time.monotonic()
-                    if delay > 0 and self._stop.wait(delay):
+                    if delay > 0 and self._stop.wait(min(delay, threading.TIMEOUT_MAX, 365 * 86400.0)):
                         return
                 if self._stop.is_set():
                     return

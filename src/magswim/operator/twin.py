@@ -285,6 +285,52 @@ class Twin:
             self._step(h)
         self._t += dt
 
+    def _implicit_omega(self, duty_of, w: float, h: float) -> float:
+        """The spindle speed after ``h`` s by a backward-Euler step of ``J w' = T_m - T_load``.
+
+        Solves ``g(x) = x - w - h a(x) = 0`` (``a`` the acceleration; ``g`` rises with ``x``
+        because the motor torque falls with the speed) by a bracketed Newton iteration. Unlike
+        an explicit or exponential-Euler step this is stable for any ``h``, however short the
+        spindle's time constants (``J omega_0 / T_s`` and the speed loop's, ``1 + K`` times
+        shorter) and wherever the speed loop's duty clamp sits: the speed relaxes monotonically
+        to the steady speed and never overshoots across the clamp (docs/protocol.md)."""
+        drv = self.drive
+
+        def g(x):
+            return x - w - h * self._accel(duty_of, x)
+
+        g0 = g(0.0)
+        if g0 >= 0:
+            return 0.0  # the load holds the spindle at rest
+        hi = max(w, drv.no_load_omega) * 1.01 + 1.0  # beyond the no-load speed the motor brakes
+        ghi = g(hi)
+        while ghi < 0:  # an extra load cannot push it faster, but guard against it all the same
+            hi *= 2.0
+            ghi = g(hi)
+        lo = 0.0
+        x = min(max(w, lo), hi)
+        tol = 1e-10 * drv.no_load_omega
+        eps = 1e-7 * drv.no_load_omega
+        for _ in range(100):
+            gx = g(x)
+            if gx == 0:
+                return x
+            if gx < 0:
+                lo = x
+            else:
+                hi = x
+            if hi - lo < tol:
+                break
+            slope = (g(x + eps) - gx) / eps
+            x_new = x - gx / slope if slope > 0 else 0.5 * (lo + hi)
+            if not lo < x_new < hi:
+                x_new = 0.5 * (lo + hi)
+            if abs(x_new - x) < tol:
+                x = x_new
+                break
+            x = x_new
+        return x
+
     def _step(self, h: float) -> None:
         drv = self.drive
         w_cmd = self._cmd
@@ -293,18 +339,10 @@ class Twin:
             return drv.duty(w_cmd, w)
 
         w = self._omega
-        a = self._accel(duty_of, w)
-        eps = 1e-6 * drv.no_load_omega
-        k = (self._accel(duty_of, w + eps) - a) / eps
-        if k < -1e-12:
-            w_new = w + a / k * math.expm1(k * h)  # exponential Euler: exact for the linearised response
-        else:
-            w_new = w + a * h
-        w_new = max(w_new, 0.0)
-        wm = 0.5 * (w + w_new)
-        torque = drv.motor_torque(duty_of(wm), wm)
+        w_new = self._implicit_omega(duty_of, w, h)
+        torque = drv.motor_torque(duty_of(w_new), w_new)
         soc = self._soc()
-        i_motor = drv.motor_current(torque, wm, soc) if soc > 0 else 0.0
+        i_motor = drv.motor_current(torque, w_new, soc) if soc > 0 else 0.0
         i = drv.electronics_A + i_motor if soc > 0 else 0.0
         self._charge += i * h
         self._omega = w_new

@@ -72,11 +72,44 @@ def _error(status: int, message: str) -> JSONResponse:
 
 
 # --------------------------------------------------------------------------- ASGI guard
+#: methods that change state: they must come from the app's own page
+UNSAFE_METHODS = {"POST", "PUT", "PATCH", "DELETE"}
+#: the body types the app reads: JSON everywhere, and the design file's own type on its upload
+JSON_TYPE = "application/json"
+BODY_TYPES = {"/api/design/upload": {"application/toml", JSON_TYPE}}
+
+
+def _origin_reason(headers: dict, host: str) -> str | None:
+    """Why a request that changes state is refused as cross-site, or None when it is the app's own.
+
+    With an Origin header it must name the Host the app is served on; without one, a browser's
+    Sec-Fetch-Site must not say it comes from another site (a client that sends neither is not a
+    browser, so not a page of another site)."""
+    origin = headers.get(b"origin", b"").decode("latin-1").strip()
+    if origin:
+        scheme, sep, rest = origin.partition("://")
+        if not sep or scheme.lower() not in ("http", "https") or rest.rstrip("/").lower() != host.lower():
+            return f"cross-site request refused: its Origin {origin[:100]!r} is not this app ({host[:100]})"
+        return None
+    site = headers.get(b"sec-fetch-site", b"").decode("latin-1").strip().lower()
+    if site in ("cross-site", "same-site"):
+        return f"cross-site request refused (Sec-Fetch-Site: {site})"
+    return None
+
+
+class _BodyTooLarge:
+    """What the guard knows of a body counted past its bound."""
+
+    def __init__(self):
+        self.over = False
+
+
 class Guard:
     """The outer layer: refuses a request whose Host is not one this app serves (a page of another
-    site rebinding a name to 127.0.0.1), a websocket opened from another origin, and a body over
-    ``max_body`` bytes (by its Content-Length, and by counting what arrives); adds the security
-    headers to every answer."""
+    site rebinding a name to 127.0.0.1), a request that changes state (POST, PUT, PATCH, DELETE, a
+    websocket) sent from another origin (403), a body that is not JSON (or, on the upload, a design
+    file; 415), and a body over ``max_body`` bytes (by its Content-Length, and by counting what
+    arrives: 413); adds the security headers to every answer."""
 
     def __init__(self, app, hosts: set[str] | None, max_body: int):
         self.app, self.hosts, self.max_body = app, hosts, max_body
@@ -89,6 +122,16 @@ class Guard:
             return False, host
         return True, host
 
+    async def _refuse_socket(self, scope, send, status: int, message: str) -> None:
+        if "websocket.http.response" in (scope.get("extensions") or {}):
+            body = json.dumps({"error": message}).encode()
+            await send({"type": "websocket.http.response.start", "status": status,
+                        "headers": [(b"content-type", b"application/json"),
+                                    (b"content-length", str(len(body)).encode())] + SECURITY_HEADERS})
+            await send({"type": "websocket.http.response.body", "body": body})
+        else:  # the server answers 403 to a websocket closed before it is accepted
+            await send({"type": "websocket.close", "code": 1008, "reason": message[:120]})
+
     async def __call__(self, scope, receive, send):
         kind = scope["type"]
         if kind not in ("http", "websocket"):
@@ -96,33 +139,62 @@ class Guard:
         ok, host = self._host_ok(scope)
         headers = dict(scope.get("headers") or [])
         if kind == "websocket":
-            origin = headers.get(b"origin", b"").decode("latin-1")
-            if not ok or (origin and origin.split("://", 1)[-1] != host):
-                await send({"type": "websocket.close", "code": 1008, "reason": "origin or host not allowed"})
-                return
+            if not ok:
+                return await self._refuse_socket(scope, send, 421, "this app serves only its own host name")
+            why = _origin_reason(headers, host)
+            if why:
+                return await self._refuse_socket(scope, send, 403, why)
             return await self.app(scope, receive, send)
         if not ok:
             return await _error(421, "this app serves only its own host name (see docs/app.md, security)")(scope, receive, send)
+        method = scope.get("method", "GET").upper()
+        if method in UNSAFE_METHODS:
+            why = _origin_reason(headers, host)
+            if why:
+                return await _error(403, why)(scope, receive, send)
         try:
             length = int(headers.get(b"content-length", b"0") or 0)
         except ValueError:
             length = -1
         if length < 0 or length > self.max_body:
             return await _error(413, f"request body: must be at most {self.max_body:,} bytes")(scope, receive, send)
-        seen = [0]
+        if method in UNSAFE_METHODS and (length > 0 or b"transfer-encoding" in headers or b"content-type" in headers):
+            ctype = headers.get(b"content-type", b"").decode("latin-1").split(";", 1)[0].strip().lower()
+            allowed = BODY_TYPES.get(scope.get("path", ""), {JSON_TYPE})
+            if ctype not in allowed:
+                return await _error(415, f"request body: its Content-Type must be {' or '.join(sorted(allowed))}; "
+                                         f"instead received {ctype[:60]!r}")(scope, receive, send)
+        seen, state = [0], _BodyTooLarge()
+        too_large = _error(413, f"request body: must be at most {self.max_body:,} bytes")
 
         async def limited_receive():
+            if state.over:  # the body was cut: the app reads no more of it
+                return {"type": "http.request", "body": b"", "more_body": False}
             message = await receive()
             if message["type"] == "http.request":
                 seen[0] += len(message.get("body", b""))
                 if seen[0] > self.max_body:
-                    raise ApiError(413, f"request body: must be at most {self.max_body:,} bytes")
+                    # raising here would be wrapped in an ExceptionGroup by a middleware's task group
+                    # (a 500 and a logged traceback): the body ends here, and the answer is a 413
+                    state.over = True
+                    return {"type": "http.request", "body": message.get("body", b""), "more_body": False}
             return message
+
+        replaced = [False]
 
         async def send_with_headers(message):
             if message["type"] == "http.response.start":
+                if state.over:
+                    replaced[0] = True
+                    message = {"type": "http.response.start", "status": too_large.status_code,
+                               "headers": list(too_large.raw_headers)}
                 message = dict(message)
                 message["headers"] = list(message.get("headers", [])) + SECURITY_HEADERS
+            elif message["type"] == "http.response.body" and replaced[0]:
+                if message.get("more_body", False):
+                    return
+                message = {"type": "http.response.body", "body": too_large.body, "more_body": False}
+                replaced[0] = False
             await send(message)
 
         await self.app(scope, limited_receive, send_with_headers)
@@ -218,8 +290,14 @@ def create_app(data: str | Path = "magswim-data", *, host: str = "127.0.0.1", ma
     api.state.consoles = consoles
 
     # ---------------------------------------------------------------- sessions
-    def session_of(request: Request, response: Response | None = None, kind: str = "other") -> Session:
+    def session_of(request: Request, response: Response | None = None, kind: str = "other", *,
+                   create: bool = False) -> Session:
+        """The request's session. Only the page itself (``create``: GET /) makes one: an API call
+        without a valid session cookie is refused (401), so requests without cookies cannot fill
+        the table."""
         s = sessions.get(request.cookies.get(COOKIE))
+        if s is None and not create:
+            raise ApiError(401, "no session: this request needs the app's page; reload the page")
         if s is None:
             s = sessions.new()
             if s is None:
@@ -301,7 +379,7 @@ def _add_pages(api, ctx) -> None:
     # ---------------------------------------------------------------- pages and static files
     @api.get("/", include_in_schema=False)
     async def index(request: Request):
-        session_of(request, None, kind="")
+        session_of(request, None, kind="", create=True)
         html = (STATIC / "index.html").read_bytes()
         return Response(html, media_type="text/html; charset=utf-8", headers={"cache-control": "no-store"})
 

@@ -34,6 +34,8 @@ MAX_TWIN_SPEEDUP = 200.0
 MAX_HISTORY_POINTS = 3000
 #: links open at once in the app (each is a thread, and for "sim" a twin's thread)
 MAX_LINKS = L.MAX_SESSIONS
+#: the longest link dropout the console simulates on the digital twin [s]
+MAX_DROPOUT_S = 60.0
 #: the largest session log the replay view reads [bytes]
 MAX_REPLAY_BYTES = 50_000_000
 #: points of a replayed curve
@@ -170,6 +172,21 @@ class Console:
                            "the robot's failsafe stops the motor by itself after its timeout")
         return out
 
+    def drop_link(self, seconds) -> dict:
+        """Pull the link of the digital twin ("sim" only) for ``seconds``: every frame both ways is
+        lost, as in a radio outage (:meth:`magswim.operator.twin.Twin.drop_link`)."""
+        link = self.require()
+        twin = getattr(link.transport, "twin", None)
+        if twin is None or self.spec != "sim":
+            raise ConsoleError("drop link: only the digital twin (transport 'sim') can simulate a link dropout")
+        if isinstance(seconds, bool) or not isinstance(seconds, (int, float)) or not (
+                math.isfinite(seconds) and 0.1 <= seconds <= MAX_DROPOUT_S):
+            raise ConsoleError(f"seconds: must be a number from 0.1 to {MAX_DROPOUT_S:g}; instead received {str(seconds)[:40]!r}")
+        twin.drop_link(float(seconds))
+        out = self.status()
+        out["note"] = f"the twin's radio is cut for {float(seconds):g} s"
+        return out
+
     # ------------------------------------------------------------------ what the browser sees
     def prediction(self, rpm: float, soc: float) -> dict | None:
         if self.predictor is None:
@@ -196,9 +213,8 @@ class Console:
         out = []
         for text in link.alarms():
             code, _, why = text.partition(": ")
-            if code == "link_lost":
-                why += ("; the robot stopped by itself after the timeout (failsafe) if its motor was running: set the "
-                        "speed again once the link is back")
+            # the core speaks to a program (stop() clears it); the operator has a button
+            why = why.replace("stop() clears it", "press stop to clear it")
             out.append({"code": code, "level": ALARM_LEVEL.get(code, "warning"), "text": f"{code.replace('_', ' ')}: {why}"})
         return out
 
@@ -209,6 +225,7 @@ class Console:
         tel = link.latest()
         out: dict[str, Any] = {
             "connected": True, "state": link.state, "transport": link.transport.name, "spec": self.spec,
+            "simulated": self.spec == "sim" and getattr(link.transport, "twin", None) is not None,
             "design": link.design.name, "max_rpm": link.max_rpm, "alarms": self.alarms(),
             "log": self.log.path.name if self.log else None, "t0": self.t0, "commanded_rpm": self.commanded_rpm,
             "rtt_ms": None if link.rtt_s is None else round(link.rtt_s * 1e3, 2),
@@ -326,6 +343,12 @@ class ConsoleRoutes:
         async def stop(request: Request):
             s = session_of(request, kind="command")
             return await run_in_threadpool(self.console_of(s).stop)
+
+        @api.post("/api/console/drop-link")
+        async def drop_link(request: Request):
+            s = session_of(request, kind="command")
+            data = await json_body(request, 1024)
+            return await run_in_threadpool(self.console_of(s).drop_link, data.get("seconds", 3.0))
 
         @api.post("/api/console/emergency-stop")
         async def emergency(request: Request):

@@ -15,6 +15,7 @@ followed), is a regular file inside one of these folders with one of :data:`SUFF
 from __future__ import annotations
 
 import os
+import re
 import tempfile
 from pathlib import Path
 
@@ -26,6 +27,14 @@ FOLDERS = ("designs", "exports", "sweeps", "sessions")
 #: what a download may be
 SUFFIXES = {".toml": "application/toml", ".nc": "application/x-netcdf", ".csv": "text/csv",
             ".png": "image/png", ".jsonl": "application/jsonl", ".json": "application/json"}
+
+
+def download_stem(text: str) -> str:
+    """:func:`~magswim.outpaths.safe_stem` of ``text``, with no run of separators (a name ending
+    in ``_`` joined to ``_4Hz``, or ``a /_b``, would make a double underscore in the file name)."""
+    stem = re.sub(r"[_+-]*_[_+-]*", "_", safe_stem(text))
+    stem = re.sub(r"-{2,}", "-", stem).strip("._-+ ")
+    return stem or "design"
 
 
 class FileRefused(MagswimError, ValueError):
@@ -43,7 +52,7 @@ class DataFolder:
 
     def path(self, folder: str, stem: str, suffix: str) -> Path:
         """``DATA/folder/<safe stem><suffix>``: a file name made from user text, kept inside."""
-        return inside(self.folder(folder), safe_stem(stem) + suffix)
+        return inside(self.folder(folder), download_stem(stem) + suffix)
 
     def write_text(self, path: Path, text: str) -> Path:
         """Write ``text`` to ``path`` atomically (a temporary file in the same folder, renamed)."""

@@ -1,7 +1,8 @@
 """Browser sessions: a bounded table of them, each with its rate limits and what it holds (its
 robot link, its websockets).
 
-A session is made on the first request without a valid session cookie and named by 32 random
+A session is made by the page itself (GET /) when it has no valid session cookie (every API call
+without one is refused, 401), and named by 32 random
 bytes (``secrets``). The table holds at most ``max_sessions``; a new one replaces the session
 idle longest when that one has been idle for ``idle_s``, and is refused otherwise (HTTP 503, a
 JSON error), so a flood of new clients cannot grow the server's memory.

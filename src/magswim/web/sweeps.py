@@ -61,13 +61,17 @@ class Job:
         self.started = time.time()
         self.finished: float | None = None
         self.curves: dict | None = None
+        #: points per status (ok, invalid, ...) of the finished sweep, and the first invalid point's message
+        self.status_counts: dict[str, int] | None = None
+        self.first_invalid = ""
         self._listeners: list[Callable[[dict], None]] = []
         self._lock = threading.Lock()
 
     def snapshot(self) -> dict:
         return {"id": self.id, "state": self.state, "done": self.done, "total": self.total, "error": self.error,
                 "vary": self.vary, "design": self.design.name, "file": self.path.name if self.path else None,
-                "seconds": round((self.finished or time.time()) - self.started, 2)}
+                "seconds": round((self.finished or time.time()) - self.started, 2),
+                "status_counts": self.status_counts, "first_invalid": self.first_invalid}
 
     def listen(self, callback: Callable[[dict], None]) -> Callable[[], None]:
         with self._lock:
@@ -160,6 +164,7 @@ class SweepManager:
                 warnings.simplefilter("ignore", MagswimWarning)
                 ds = sweep(job.design, plan, out=job.path, n_workers=1, progress=progress)
             job.curves = curves(ds, plan)
+            job.status_counts, job.first_invalid = point_statuses(ds, plan)
             job.state = "done"
         except MagswimError as exc:
             job.state, job.error = "failed", str(exc)
@@ -173,6 +178,38 @@ class SweepManager:
 
     def get(self, jid: str) -> Job | None:
         return self.jobs.get(jid) if isinstance(jid, str) and len(jid) <= 40 else None
+
+
+def point_statuses(ds, plan) -> tuple[dict[str, int], str]:
+    """({status: points} of a sweep, from its ``status_counts``; the first invalid point's
+    message, with where it is), so that points the sweep could not solve are said, not just
+    missing from the curves."""
+    import json
+
+    from ..design import spec_of
+
+    status = np.ravel(np.asarray(ds["status"].values).astype(str))
+    try:
+        counts = {str(k): int(v) for k, v in json.loads(ds.attrs["status_counts"]).items()}
+    except (KeyError, TypeError, ValueError):
+        values, n = np.unique(status, return_counts=True)
+        counts = {str(k): int(v) for k, v in zip(values, n)}
+    bad = [i for i, st in enumerate(status) if st == "invalid"] or [i for i, st in enumerate(status) if st != "ok"]
+    if not bad:
+        return counts, ""
+    shape = ds["status"].shape
+    index = np.unravel_index(bad[0], shape)
+    where = []
+    for dim, i in zip(ds["status"].dims, index):
+        v = float(ds[dim].values[i])
+        try:
+            spec = spec_of(dim)
+            disp = spec.display or spec.unit
+            where.append(f"{dim} = {v * factor(spec.unit, disp):.4g} {pretty_unit(disp)}".strip())
+        except Exception:  # noqa: BLE001 - a coordinate that is not a design field
+            where.append(f"{dim} = {v:.4g}")
+    message = str(np.ravel(ds["message"].values)[bad[0]]) if "message" in ds else ""
+    return counts, f"{status[bad[0]]} at {', '.join(where)}: {message}".strip()
 
 
 def _num(values, scale=1.0) -> list:

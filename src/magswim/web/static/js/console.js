@@ -19,6 +19,8 @@ export class Console {
     $("start").addEventListener("click", () => this.setRpm());
     $("stop").addEventListener("click", () => this.command("/api/console/stop"));
     $("estop").addEventListener("click", () => this.emergencyStop());
+    $("drop-link").addEventListener("click", () => this.command("/api/console/drop-link", { seconds: Number($("drop-seconds").value) || 3 }));
+    $("drop-seconds").addEventListener("input", () => { $("drop-label").textContent = $("drop-seconds").value || "3"; });
     $("rpm").addEventListener("input", () => { $("rpm-slider").value = $("rpm").value; });
     $("rpm-slider").addEventListener("input", () => { $("rpm").value = $("rpm-slider").value; });
     $("rpm").addEventListener("keydown", (ev) => { if (ev.key === "Enter") this.setRpm(); });
@@ -110,6 +112,7 @@ export class Console {
     chip.className = "link-state " + (st.state === "connected" ? "connected" : st.state === "link_lost" ? "lost" : "");
     chip.textContent = st.connected ? `${st.state.replace("_", " ")} · ${st.transport}` : "not connected";
     for (const id of ["disconnect", "start", "stop", "estop"]) $(id).disabled = !st.connected;
+    $("sim-tools").hidden = !(st.connected && st.simulated);
     $("connect").disabled = false;
     if (st.max_rpm) {
       $("rpm").max = st.max_rpm; $("rpm-slider").max = st.max_rpm;

@@ -5,12 +5,21 @@ import { FlapAnimation } from "./anim.js";
 const DEBOUNCE_MS = 150;
 const COLORS = { F_m: "#1f77b4", F_e: "#d62728", F_f: "#2ca02c", F_c: "#9467bd", z: "#1f77b4" };
 
+// The core's messages speak of a value as the CLI and design files read it (a plain number in SI
+// units); the form reads a plain number in the unit shown beside its field, so its messages say so.
+export function formWording(text, unit) {
+  if (!unit) return text;
+  return text.replace(/a plain number is read in SI units(?:, [^);:]+| \([^)]*\))/g,
+                      `a plain number is read in the unit shown (${unit})`);
+}
+
 export class Studio {
   constructor() {
     this.schema = null;
     this.base = {};        // path -> {text, exact}: what the design had when opened
     this.inputs = {};      // path -> input/select element
     this.rows = {};        // path -> field row
+    this.units = {};       // path -> the unit shown beside its field
     this.seq = 0;
     this.controller = null;
     this.timer = null;
@@ -62,6 +71,7 @@ export class Studio {
       el("div", { class: "msg", role: "alert" }));
     this.inputs[f.path] = input;
     this.rows[f.path] = row;
+    this.units[f.path] = f.display_label || f.display_unit || "";
     return row;
   }
 
@@ -126,6 +136,7 @@ export class Studio {
   fieldMessage(path, text, kind) {
     const row = this.rows[path];
     if (!row) return false;
+    text = formWording(text, this.units[path]);
     const m = row.querySelector(".msg");
     if (m.textContent) {
       if (kind === "warning" && m.classList.contains("error")) return true;
@@ -145,7 +156,7 @@ export class Studio {
     for (const [path, msg] of Object.entries(res.errors)) {
       if (!this.fieldMessage(path, msg, "error")) general.append(el("li", { class: "error", text: msg }));
       if (this.lastEdited && path !== this.lastEdited && this.rows[this.lastEdited] && !res.errors[this.lastEdited]) {
-        this.fieldMessage(this.lastEdited, `see ${path}: ${msg}`, "error");
+        this.fieldMessage(this.lastEdited, `see ${path}: ${formWording(msg, this.units[path])}`, "error");
       }
     }
     for (const [path, msgs] of Object.entries(res.warnings)) {
@@ -175,6 +186,9 @@ export class Studio {
     status.append(el("span", { class: r.ok ? "ok" : "bad", text: r.status }), ` ${r.message} · ${r.penetration} · `,
                   el("span", { text: r.robot_torque ? r.robot_torque.text : "" }),
                   ` · solved in ${fmt(r.solve_ms, 3)} ms (${r.engine}, ${r.regime})`);
+    if ((res.warnings["drive.stall_torque"] || []).some((w) => w.startsWith("motor stall"))) {
+      status.append(" · ", el("span", { class: "bad stall", text: "motor stall" }));
+    }
     this.renderOutputs(r);
     if (r.series) this.renderPlots(r);
     if (r.animation) this.anim.set(r.animation);
@@ -383,6 +397,13 @@ export class Studio {
         if (s.error) { msg.textContent = s.error; return; }
         bar.max = s.total; bar.value = s.done;
         msg.textContent = `${s.done} / ${s.total} points · ${s.state} · ${s.seconds} s`;
+        if (s.status_counts) {
+          const counts = Object.entries(s.status_counts).map(([k, n]) => `${n} ${k}`).join(", ");
+          msg.textContent += ` · ${counts}`;
+          const bad = Object.entries(s.status_counts).some(([k, n]) => k !== "ok" && n > 0);
+          msg.classList.toggle("error", bad);
+          if (s.first_invalid) msg.append(el("div", { class: "sweep-invalid", text: `first invalid point: ${s.first_invalid}` }));
+        }
         if (s.state === "failed") { msg.textContent = s.error; btn.disabled = false; }
         if (s.state === "done") { btn.disabled = false; await this.fetchSweep(job.id); }
       };
