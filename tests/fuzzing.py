@@ -607,7 +607,8 @@ def run_form_case(seed: int, folder: Path) -> Outcome:
 
     def run():
         client = _form_client(folder)
-        client.cookies.clear()  # a new browser session
+        client.cookies.clear()  # a new browser: it loads the page, which opens its session
+        client.get("/")
         path, body, headers = form_request(seed)
         if isinstance(body, bytes):
             res = client.post(path, content=body, headers=headers)

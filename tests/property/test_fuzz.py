@@ -52,3 +52,14 @@ def test_known_hostile_design_files_are_refused(text, tmp_path):
     path.write_text(text)
     with pytest.raises(MagswimError):
         magswim.load_design(path)
+
+
+@pytest.mark.filterwarnings("ignore::magswim.MagswimWarning")
+@pytest.mark.parametrize("surface", sorted(F.SURFACES))
+def test_every_surface_reaches_the_model_not_only_its_refusals(surface, tmp_path_factory):
+    """A surface whose every case is refused tests nothing beyond the first check (a form case
+    without a session, say): among 100 seeds some must get through to a result."""
+    folder = tmp_path_factory.mktemp(f"reach-{surface}")
+    kinds = [F.SURFACES[surface](seed, folder).kind for seed in range(100)]
+    assert "result" in kinds, kinds
+    assert all(k in ("result", "clean_error") for k in kinds), kinds
