@@ -60,7 +60,9 @@ def test_short_stiff_flap_is_solved_as_quasi_static():
     # energy balance over the cycle: the magnetic work goes into the fluid and the contact, to the
     # tolerance times the energy exchanged with the rotor
     s = r.scalars
-    gap = s["magnetic_work_per_revolution_J"] - s["flap_dissipation_per_revolution_J"] - s["contact_dissipation_per_revolution_J"]
+    # flap_dissipation is the fluid's and the contact's together (contact_dissipation is its share)
+    gap = s["magnetic_work_per_revolution_J"] - s["flap_dissipation_per_revolution_J"]
+    assert 0.0 <= s["contact_dissipation_per_revolution_J"] <= s["flap_dissipation_per_revolution_J"]
     assert abs(gap) <= 1e-6 * s["energy_per_revolution_per_flap_J"]
     # quasi-static: the flap follows the static balance F_m(z, phi) = k_b (z - z0); its largest
     # deflection is the balance's, found here independently (scipy's brentq over the rotor angle)
@@ -120,7 +122,8 @@ def test_quasi_static_rule_floor_is_a_fraction_of_the_flaps_critical_damping():
     # damping 2 sqrt(k_b m-bar) of the flap's own oscillation, within one step of its grid
     c_crit = 2.0 * math.sqrt(d.derived.stiffness * d.derived.equivalent_mass)
     cc = r.scalars["contact_damping_Ns_per_m"]
-    assert pl.QS_DAMPING_FLOOR * c_crit <= cc <= pl.QS_DAMPING_FLOOR * c_crit * (1 + d.contact.damping_precision)
+    floor = 0.01 * c_crit  # the documented 1 % (docs/inputs.md), not read back from the code
+    assert floor <= cc <= floor * (1 + d.contact.damping_precision)
     assert r.scalars["max_penetration_m"] <= d.derived.penetration_tolerance
     # and the floor is not what sets the answer: ten times the damping leaves thrust, energy and
     # amplitude within 1e-3 (the static pull, not the damper, holds the flap)
