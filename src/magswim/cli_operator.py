@@ -62,9 +62,7 @@ def parse_rpm(text: str) -> float:
     try:
         v = float(s)
     except ValueError:
-        try:
-            if len(s) > 100:
-                raise MagswimError("too long")
+        try:  # the value grammar bounds the length itself
             v = parse_quantity(s, "Hz", "--rpm", example="300 rpm") * 60.0
         except MagswimError:
             raise OptionError(f"--rpm: must be {allowed}; instead received {_quote(s)}") from None
@@ -159,13 +157,10 @@ def operate_cmd(
 
         parse_spec(transport)
         if design is not None or transport.strip() == "sim":
-            from .operator.robot import Drive
+            from .operator.robot import Drive, check_rpm
             from .parameter_sets import design as bundled
 
-            limit = Drive.of(design or bundled("paper-prototype")).max_rpm
-            if not 0 <= value <= limit * (1 + 1e-12):
-                raise OptionError(f"--rpm: must be from 0 to {limit:g} rpm (the motor's limit, drive.max_frequency = "
-                                  f"{limit / 60:g} Hz); instead received {value:g}")
+            check_rpm(value, Drive.of(design or bundled("paper-prototype")).max_rpm, "--rpm", OptionError)
         if log is not None:
             session = SessionLog(log, overwrite=overwrite)
         link = RobotLink(open_transport(transport, design=design, speedup=speedup), design=design)

@@ -96,17 +96,25 @@ def parse_quantity(value, si_unit: str, field: str, example: str | None = None) 
     return out
 
 
-def plain_number_hint(raw, si_unit: str, display: str) -> str:
-    """For a value given as a plain number (a number, or a string without a unit): the reminder
-    that it was read in SI units, with the spelling that would give ``display``; else ''."""
-    plain = isinstance(raw, numbers.Real) and not isinstance(raw, bool)
-    if isinstance(raw, str):
+def is_plain_number(raw) -> bool:
+    """A number without a unit: a real number (not a bool), or a short string holding only a number."""
+    if isinstance(raw, bool):
+        return False
+    if isinstance(raw, numbers.Real):
+        return True
+    if isinstance(raw, str) and len(raw) <= MAX_VALUE_CHARS:
         try:
             float(raw.strip())
-            plain = True
+            return True
         except ValueError:
-            plain = False
-    if not plain or not si_unit or display == si_unit:
+            return False
+    return False
+
+
+def plain_number_hint(raw, si_unit: str, display: str) -> str:
+    """For a value given as a plain number (:func:`is_plain_number`): the reminder that it was read
+    in SI units, with the spelling that would give ``display``; else ''."""
+    if not is_plain_number(raw) or not si_unit or display == si_unit:
         return ""
     return f" (a plain number is read in SI units, {si_unit}: for {float(raw):g} {display} write '{float(raw):g} {display}')"
 

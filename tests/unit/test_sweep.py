@@ -472,8 +472,6 @@ def test_csv_of_a_sampling_plan(tmp_path, base):
 
 
 def test_zarr_store_has_consolidated_metadata_and_old_stores_still_load(tmp_path, base):
-    import warnings
-
     out = tmp_path / "s.zarr"
     ds = S.sweep(base, vary=["drive.frequency=5"], out=out, n_workers=1)
     if (out / "zarr.json").exists():  # Zarr format 3: the consolidated metadata lives in the root zarr.json
@@ -484,12 +482,7 @@ def test_zarr_store_has_consolidated_metadata_and_old_stores_still_load(tmp_path
     back = S.load_sweep(out)
     np.testing.assert_array_equal(back["thrust_per_flap_N"], ds["thrust_per_flap_N"])
     old = tmp_path / "old.zarr"  # written without consolidated metadata, as magswim did before
-    enc = back.drop_encoding()
-    for k in ("status", "message"):
-        enc[k] = enc[k].astype(str)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        enc.to_zarr(old, mode="w", consolidated=False)
+    S.to_zarr(back.drop_encoding(), old, consolidated=False)
     assert not (old / ".zmetadata").exists()
     xr.testing.assert_identical(S.load_sweep(old), back)
 

@@ -268,7 +268,7 @@ def test_path_traversal_in_downloads_is_refused(client, data_dir, url):
 def test_saved_designs_are_listed_and_open(client, form):
     r = client.post("/api/design/save", json={"values": {**form, "flap.length": "24"}, "name": "my/../robot"})
     assert r.status_code == 200, r.text
-    assert r.json()["file"] == "my_.._robot.toml" or "/" not in r.json()["file"]
+    assert r.json()["file"] == "my_._robot.toml"  # the name made safe: no separator, no '..'
     listed = client.get("/api/designs").json()
     assert r.json()["file"] in [s["name"] for s in listed["saved"]]
     assert [b["name"] for b in listed["bundled"]][0] == "paper-prototype"

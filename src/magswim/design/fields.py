@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any, Sequence
 
 from ..errors import DesignError, MagswimWarning
-from ..units import Q_, dimension_name, parse_quantity, pretty
+from ..units import Q_, dimension_name, is_plain_number, parse_quantity, pretty
 
 
 @dataclass(frozen=True)
@@ -73,25 +73,10 @@ def _check_range(path: str, value: float, raw, spec: Spec) -> None:
     if lo_bad or hi_bad:
         hint = ""
         disp = spec.display or spec.unit
-        if _is_plain(raw) and spec.unit and spec.kind != "int" and disp != spec.unit:
+        if is_plain_number(raw) and spec.unit and spec.kind != "int" and disp != spec.unit:
             x = float(raw)
             hint = f"a plain number is read in SI units ({spec.unit}): for {x:g} {disp} write '{x:g} {disp}'"
         raise DesignError(path, raw, spec.allowed(), hint)
-
-
-def _is_plain(raw) -> bool:
-    """A number without a unit: a real number, or a string holding only a number."""
-    if isinstance(raw, bool):
-        return False
-    if isinstance(raw, numbers.Real):
-        return True
-    if isinstance(raw, str) and len(raw) <= 100:
-        try:
-            float(raw.strip())
-            return True
-        except ValueError:
-            return False
-    return False
 
 
 def parse_value(path: str, raw, spec: Spec):
@@ -169,7 +154,7 @@ def plausibility_warning(path: str, value, raw, spec: Spec) -> str | None:
     conv = 1.0 if disp == spec.unit else float(Q_(1.0, spec.unit).to(disp).magnitude)
     rng = f"{lo * conv:g}-{hi * conv:g}" + (f" {disp}" if disp else "")
     text = f"{path} = {pretty(value, spec.unit, spec.display)} is outside the plausible range {rng} of a miniature swimming robot"
-    if _is_plain(raw) and spec.unit and disp != spec.unit:
+    if is_plain_number(raw) and spec.unit and disp != spec.unit:
         text += f" (a plain number is read in SI units, {spec.unit}: give the unit, e.g. '{_example(spec)}', if another was meant)"
     return text
 

@@ -367,11 +367,7 @@ class RobotLink:
     # ------------------------------------------------------------------ commands
     def check_rpm(self, rpm) -> float:
         """``rpm`` as a float when the motor can run at it, else :class:`CommandError`."""
-        if isinstance(rpm, bool) or not isinstance(rpm, (int, float)) or not math.isfinite(float(rpm)) \
-                or not 0 <= float(rpm) <= self.max_rpm * (1 + 1e-12):
-            raise CommandError(f"rpm: must be a number from 0 to {self.max_rpm:g} rpm (the motor's limit, "
-                               f"drive.max_frequency = {self.max_rpm / 60:g} Hz); instead received {_quote(rpm)}")
-        return float(rpm)
+        return R.check_rpm(rpm, self.max_rpm, "rpm", CommandError)
 
     def set_rpm(self, rpm, *, wait: bool = True) -> P.Ack | None:
         """Command the spindle speed. Checked against the motor's limits before sending

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 from ..errors import MagswimError, _quote
 from .robot import Drive, interp
+from .robot import check_rpm as _check_rpm
 
 #: solves per design
 N_POINTS = 16
@@ -121,11 +122,7 @@ def load_table(design) -> LoadTable:
 
 def check_rpm(rpm, max_rpm: float, field: str = "rpm") -> float:
     """``rpm`` as a float, or a ModelError naming the value and the motor's range."""
-    if isinstance(rpm, bool) or not isinstance(rpm, (int, float)) or not math.isfinite(float(rpm)) \
-            or not 0 <= float(rpm) <= max_rpm * (1 + 1e-12):
-        raise ModelError(f"{field}: must be a number from 0 to {max_rpm:g} rpm (the motor's limit, "
-                         f"drive.max_frequency = {max_rpm / 60:g} Hz); instead received {_quote(rpm)}")
-    return float(rpm)
+    return _check_rpm(rpm, max_rpm, field, ModelError)
 
 
 class ModelPredictor:

@@ -213,3 +213,15 @@ class Drive:
 
 
 __all__ = ["Drive", "interp", "loss_probability"]
+
+
+def check_rpm(rpm, max_rpm: float, field: str, error: type[Exception]) -> float:
+    """``rpm`` as a float when the motor can run at it (0 to ``max_rpm``), else ``error`` naming
+    ``field``, the value and the motor's range (the one check of a commanded speed)."""
+    if isinstance(rpm, bool) or not isinstance(rpm, (int, float)) or not math.isfinite(float(rpm)) \
+            or not 0 <= float(rpm) <= max_rpm * (1 + 1e-12):
+        from ..errors import _quote
+
+        raise error(f"{field}: must be a number from 0 to {max_rpm:g} rpm (the motor's limit, "
+                    f"drive.max_frequency = {max_rpm / 60:g} Hz); instead received {_quote(rpm)}")
+    return float(rpm)

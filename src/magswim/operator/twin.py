@@ -269,12 +269,12 @@ class Twin:
 
     def _advance(self, dt: float, now: float) -> None:
         """Advance the robot by ``dt`` seconds of robot time (and check the link timeout at ``now``)."""
-        if self._cmd > 0 and self._last_heard is not None and now - self._last_heard > self.link_timeout_s:
-            self._cmd = 0.0
-            self._failsafe = True
-            self.counters["failsafe"] += 1
         if self._last_heard is not None and now - self._last_heard > self.link_timeout_s:
             self._guard.reset()  # the PC may have restarted its sequence counter
+            if self._cmd > 0:  # the failsafe: nothing heard for link_timeout_s
+                self._cmd = 0.0
+                self._failsafe = True
+                self.counters["failsafe"] += 1
         if dt <= 0:
             return
         a = math.exp(-dt / R.RSSI_TAU_S)

@@ -50,6 +50,7 @@ from ..design import Design, load_design
 from ..design.io import design_to_toml
 from ..errors import MagswimError
 from ..outpaths import OutputPathError, output_file
+from ..result import _num
 from .plans import Plan, SweepError, plan_from_options, spec_hash
 
 FORMAT = 1
@@ -335,18 +336,23 @@ def _write_final(ds: xr.Dataset, out: Path) -> None:
                               "rerun the same command to write the file") from None
 
 
+def to_zarr(ds: xr.Dataset, path: Path, *, consolidated: bool = True) -> None:
+    """Write a sweep Dataset as a Zarr store (text variables as str; zarr's format warnings quiet)."""
+    import warnings
+
+    enc = ds.copy()
+    for k in ("status", "message"):
+        enc[k] = enc[k].astype(str)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        enc.to_zarr(path, mode="w", consolidated=consolidated)
+
+
 def _write_tmp_then_rename(ds: xr.Dataset, out: Path, tmp: Path) -> None:
     if tmp.exists():
         shutil.rmtree(tmp) if tmp.is_dir() else tmp.unlink()
     if out.suffix == ".zarr":
-        import warnings
-
-        enc = ds.copy()
-        for k in ("status", "message"):
-            enc[k] = enc[k].astype(str)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            enc.to_zarr(tmp, mode="w", consolidated=True)
+        to_zarr(ds, tmp)
         if out.exists():
             shutil.rmtree(out)
         os.replace(tmp, out)
@@ -402,13 +408,10 @@ def _csv_columns(ds: xr.Dataset) -> list[tuple[str, str]]:
 
 
 def _cell(v):
-    if isinstance(v, (bool, np.bool_)):
-        return int(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v)  # written by csv as repr(): every digit, read back to the same float
-    return str(v)
+    """A CSV cell: a plain int or float (written by csv as repr(): every digit, read back to the
+    same float), else text."""
+    v = _num(v)
+    return v if isinstance(v, (int, float)) else str(v)
 
 
 def write_csv(ds: xr.Dataset, fh) -> None:

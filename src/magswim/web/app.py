@@ -32,7 +32,7 @@ from starlette.staticfiles import StaticFiles
 from ..errors import MagswimError, MagswimNote
 from . import limits as L
 from . import studio
-from .files import DataFolder, FileRefused
+from .files import DataFolder, NotServed
 from .sessions import COOKIE, Session, SessionTable
 from .solver import Solver, SolverError, compare_json, evaluate_json
 from .sweeps import SweepManager
@@ -356,7 +356,8 @@ def _add_error_handlers(api) -> None:
 
     @api.exception_handler(MagswimError)
     async def _magswim_error(request, exc: MagswimError):
-        return _error(503 if isinstance(exc, SolverError) else 400, str(exc))
+        status = 503 if isinstance(exc, SolverError) else 404 if isinstance(exc, NotServed) else 400
+        return _error(status, str(exc))
 
     @api.exception_handler(StarletteHTTPException)
     async def _http_error(request, exc: StarletteHTTPException):
@@ -399,10 +400,7 @@ def _add_pages(api, ctx) -> None:
     @api.get("/files/{folder}/{name}", include_in_schema=False)
     async def download(folder: str, name: str, request: Request):
         session_of(request)
-        try:
-            path = api.state.data.resolve_download(f"{folder}/{name}")
-        except FileRefused as exc:
-            raise ApiError(404, str(exc)) from None
+        path = api.state.data.resolve_download(f"{folder}/{name}")  # NotServed: 404
         return FileResponse(path, media_type=None, filename=path.name,
                             headers={"cache-control": "no-store"})
 
@@ -444,10 +442,7 @@ def _add_studio_routes(api, ctx) -> None:
     @api.get("/api/design/saved/{name}")
     async def saved(name: str, request: Request):
         session_of(request)
-        try:
-            path = folder.resolve_download(f"designs/{name}")
-        except FileRefused as exc:
-            raise ApiError(404, str(exc)) from None
+        path = folder.resolve_download(f"designs/{name}")  # NotServed: 404
         if path.stat().st_size > L.MAX_UPLOAD_BYTES:
             raise ApiError(413, f"{path.name}: a design file is at most {L.MAX_UPLOAD_BYTES:,} bytes")
         return _loaded(path.read_text(encoding="utf-8", errors="replace"), path.stem, path.name)

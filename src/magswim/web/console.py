@@ -373,13 +373,8 @@ class ConsoleRoutes:
 
         @api.get("/api/replay/{name}")
         async def replay(name: str, request: Request):
-            from .files import FileRefused
-
             session_of(request)
-            try:
-                path = folder.resolve_download(f"sessions/{name}")
-            except FileRefused as exc:
-                raise ApiError(404, str(exc)) from None
+            path = folder.resolve_download(f"sessions/{name}")  # NotServed: 404 (the app's error handler)
             out = await run_in_threadpool(replay_view, path)
             out["url"] = folder.url(path)
             return out

@@ -41,6 +41,10 @@ class FileRefused(MagswimError, ValueError):
     """A file name or path from the browser that the data folder does not serve or take."""
 
 
+class NotServed(FileRefused):
+    """A ``/files/<folder>/<name>`` path that names no file the data folder serves (HTTP 404)."""
+
+
 class DataFolder:
     def __init__(self, root: str | Path):
         self.root = output_dir(Path(root), "--data").resolve()
@@ -71,19 +75,19 @@ class DataFolder:
         return "/files/" + rel.as_posix()
 
     def resolve_download(self, rel: str) -> Path:
-        """The file a ``/files/<rel>`` URL names, or :class:`FileRefused`: the path must be
+        """The file a ``/files/<rel>`` URL names, or :class:`NotServed`: the path must be
         ``<folder>/<name>`` with a known folder and suffix, and resolve to a regular file there."""
         if not isinstance(rel, str) or len(rel) > 300 or "\x00" in rel or "\\" in rel:
-            raise FileRefused("file: not a file of the data folder")
+            raise NotServed("file: not a file of the data folder")
         parts = rel.split("/")
         if len(parts) != 2 or parts[0] not in FOLDERS or parts[1] in ("", ".", "..") or parts[1].startswith("."):
-            raise FileRefused("file: not a file of the data folder")
+            raise NotServed("file: not a file of the data folder")
         folder = (self.root / parts[0]).resolve()
         path = (folder / parts[1]).resolve()
         if path.parent != folder or folder.parent != self.root or path.suffix.lower() not in SUFFIXES:
-            raise FileRefused("file: not a file of the data folder")
+            raise NotServed("file: not a file of the data folder")
         if not path.is_file():
-            raise FileRefused("file: no such file in the data folder")
+            raise NotServed("file: no such file in the data folder")
         return path
 
     def listing(self, folder: str, suffix: str) -> list[dict]:

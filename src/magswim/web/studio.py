@@ -92,6 +92,7 @@ def form_values(design: Design) -> dict:
     return {"name": design.name, "values": out}
 
 
+@functools.lru_cache(maxsize=1)
 def schema() -> dict:
     """The form: one entry per section and field, from ``SECTIONS`` and each section's ``specs()``
     (as ``magswim info --json`` serialises them), plus the output table's columns."""
