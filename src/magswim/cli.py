@@ -309,15 +309,9 @@ DERIVED_LABELS = {
 
 
 def _design_rows(design):
-    """(path, value, spec, default) of every design field, in table order."""
-    import dataclasses
+    from .design.schema import field_rows
 
-    from .design.schema import SECTIONS
-
-    for key in SECTIONS:
-        sec = getattr(design, key)
-        for f in dataclasses.fields(sec):
-            yield f"{key}.{f.name}", getattr(sec, f.name), f.metadata["spec"], f.default
+    return field_rows(design)
 
 
 def _info_json(design) -> dict:

@@ -19,7 +19,7 @@ import tomlkit
 
 from ..errors import DesignError, DesignFileError, MagswimNote
 from ..units import format_quantity
-from .fields import unknown_key_error
+from .fields import _caller_level, unknown_key_error
 from .schema import SECTIONS, Design, spec_of
 
 TOP_LEVEL = ("name", *SECTIONS)
@@ -82,7 +82,7 @@ def loads_design(text: str, name: str = "design", where: str = "<text>") -> Desi
         warnings.warn(MagswimNote(
             f"{where} has no {tables} table{'s' if len(missing) > 1 else ''}: "
             f"{'their' if len(missing) > 1 else 'its'} fields take the defaults, the paper prototype's values "
-            "(magswim info shows every value)"), stacklevel=2)
+            "(magswim info shows every value)"), stacklevel=_caller_level())
     return design
 
 

@@ -396,3 +396,12 @@ def spec_of(path: str) -> Spec:
 def parse_field(path: str, raw):
     """Parse a raw value for the field at ``path`` (SI float, int or choice)."""
     return parse_value(path, raw, spec_of(path))
+
+
+def field_rows(design: "Design"):
+    """(path, value, spec, default) of every field of ``design``, in table order (what ``magswim
+    info`` lists and the web studio's form shows)."""
+    for key in SECTIONS:
+        sec = getattr(design, key)
+        for f in dataclasses.fields(sec):
+            yield f"{key}.{f.name}", getattr(sec, f.name), f.metadata["spec"], f.default

@@ -184,8 +184,11 @@ def _bounded(path, line: int, col: str, text: str, v, lo, hi, unit: str = ""):
     return v
 
 
+_HEADER_OF = dict(zip((c for c, _ in COLUMNS), HEADER))  # column -> its header with the unit
+
+
 def _header_of(col: str) -> str:
-    return HEADER[[c for c, _ in COLUMNS].index(col)]
+    return _HEADER_OF[col]
 
 
 #: Telemetry field -> its protocol range (lo, hi, unit)

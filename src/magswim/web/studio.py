@@ -13,7 +13,6 @@ word, and a warning is the ``MagswimWarning`` the core raises.
 from __future__ import annotations
 
 import collections
-import dataclasses
 import functools
 import math
 import re
@@ -25,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ..design.fields import parse_value, plausibility_warning
-from ..design.schema import SECTIONS, Design
+from ..design.schema import SECTIONS, Design, field_rows
 from ..errors import DesignError, MagswimError, MagswimNote, MagswimWarning
 from ..units import Q_, format_quantity
 from . import limits as L
@@ -84,11 +83,7 @@ def field_text(path: str, value) -> dict:
 
 def form_values(design: Design) -> dict:
     """{path: {text, exact}} of every field of ``design``, and its name."""
-    out = {}
-    for key in SECTIONS:
-        sec = getattr(design, key)
-        for f in dataclasses.fields(sec):
-            out[f"{key}.{f.name}"] = field_text(f"{key}.{f.name}", getattr(sec, f.name))
+    out = {path: field_text(path, v) for path, v, _spec, _default in field_rows(design)}
     return {"name": design.name, "values": out}
 
 
