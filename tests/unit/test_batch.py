@@ -136,3 +136,45 @@ def test_varied_fields_of_other_kinds():
     assert ds["body.n_flaps"].dtype.kind == "i" and ds["body.n_flaps"].values.tolist() == [a.body.n_flaps, 3]
     assert ds["contact.damping"].values.tolist() == [str(a.contact.damping), "2.0"]  # 'auto' and a number: text
     assert ds.magswim.body_n_flaps.values.tolist() == [a.body.n_flaps, 3]
+
+
+def test_a_block_shares_the_magnet_analyses_only_between_designs_with_the_same_magnets(prototype):
+    """In a batch, the frozen-flap values and the initial phase are worked out once for designs
+    that differ only in frequency, C_c or phase (pipeline.Static), and afresh where the magnets
+    change in between: every design gets exactly the values it gets alone, whatever its neighbour."""
+    base = prototype.with_changes({"contact.damping": 4.22})
+    designs = [base.with_changes({"drive.frequency": 3.0}), base.with_changes({"drive.frequency": 4.0}),
+               base.with_changes({"drive.frequency": 4.0, "magnets.dipole_moment": 0.0075}),
+               base.with_changes({"drive.frequency": 5.0, "magnets.dipole_moment": 0.0075}),
+               base.with_changes({"drive.frequency": 5.5, "body.n_flaps": 3}),
+               base.with_changes({"drive.frequency": 6.0})]
+    ds = simulate_many(designs, n_workers=1)  # one block: each design follows the one before
+    keys = ("initial_phase_rad", "energy_per_revolution_frozen_per_flap_J", "peak_torque_frozen_Nm",
+            "peak_absorbed_power_frozen_W", "energy_per_revolution_frozen_robot_J", "peak_torque_frozen_robot_Nm")
+    alone = [magswim.simulate(d).scalars for d in designs]
+    for i, sc in enumerate(alone):
+        for k in keys:
+            assert float(ds[k].values[i]) == sc[k], (i, k)
+    # the weaker magnets change the frozen energy, and three flaps out of phase the robot's
+    assert alone[2]["energy_per_revolution_frozen_per_flap_J"] < 0.8 * alone[1]["energy_per_revolution_frozen_per_flap_J"]
+    assert alone[4]["energy_per_revolution_frozen_robot_J"] != 3 * alone[4]["energy_per_revolution_frozen_per_flap_J"]
+    # and the peak power follows the frequency with the same peak torque
+    assert alone[1]["peak_absorbed_power_frozen_W"] == pytest.approx(
+        alone[0]["peak_absorbed_power_frozen_W"] * 4.0 / 3.0, rel=1e-12)
+
+
+def test_the_batch_warnings_are_each_designs_own(prototype):
+    """The batch's warning text and flags are those of limits.warnings_of / motor_check on each
+    design alone (the batch looks up shared design sections once)."""
+    from magswim.analysis import limits
+
+    base = prototype.with_changes({"contact.damping": 4.22})
+    designs = [base.with_changes({"drive.frequency": f}) for f in (2.0, 4.0, 9.5)]
+    designs.append(base.with_changes({"drive.stall_torque": 2e-5, "flap.youngs_modulus": 9e6}))
+    ds = simulate_many(designs, n_workers=2)
+    for i, d in enumerate(designs):
+        r = magswim.simulate(d)
+        assert str(ds["warnings"].values[i]) == " | ".join(limits.warnings_of(d, r)), i
+        for k, v in limits.flags(limits.motor_check(d, r)).items():
+            assert int(ds[k].values[i]) == v, (i, k)
+    assert int(ds["over_max_frequency"].values[2]) == 1 and int(ds["motor_stalled"].values[3]) == 1

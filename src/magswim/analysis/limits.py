@@ -86,6 +86,11 @@ def _get(scalars: Mapping[str, Any], key: str) -> float:
     return float(v) if v is not None else math.nan
 
 
+#: the scalars :func:`motor_check` reads (a mapping with these is enough; NaN: not known)
+MOTOR_INPUTS = ("frequency_Hz", "mean_torque_moving_Nm", "motor_work_per_revolution_per_flap_J",
+                "energy_per_revolution_robot_J", "peak_torque_robot_Nm", "peak_torque_frozen_robot_Nm")
+
+
 def in_phase(design) -> bool:
     """True when every flap's torque is flap 0's (n_flaps divides N_m and the rotor magnets
     have equal signs): then the robot's peak torque is n_flaps times one flap's."""
@@ -162,14 +167,23 @@ def motor_check(design, result) -> MotorCheck:
         warning_kinds=tuple(kinds))
 
 
-def plausibility_warnings(design) -> tuple[str, ...]:
+def plausibility_warnings(design, memo: dict | None = None) -> tuple[str, ...]:
     """The warning of every field of ``design`` outside its plausible range (the text the design
-    gave when it was built, without the hint about plain numbers, which needs the raw input)."""
+    gave when it was built, without the hint about plain numbers, which needs the raw input).
+    ``memo``: a dict kept by the caller over designs that share section objects (a batch made by
+    ``with_changes``): each section object is then looked up once."""
     from ..design.schema import SECTIONS
 
     out: tuple[str, ...] = ()
     for key in SECTIONS:
-        out += _section_warnings(getattr(design, key))
+        sec = getattr(design, key)
+        if memo is None:
+            out += _section_warnings(sec)
+            continue
+        got = memo.get(id(sec))
+        if got is None or got[0] is not sec:
+            got = memo[id(sec)] = (sec, _section_warnings(sec))  # the section is kept: its id stays its own
+        out += got[1]
     return out
 
 
@@ -187,10 +201,10 @@ def _section_warnings(section) -> tuple[str, ...]:
     return tuple(out)
 
 
-def design_warnings(design) -> tuple[str, ...]:
+def design_warnings(design, memo: dict | None = None) -> tuple[str, ...]:
     """The design's plausibility warnings, and a note for each option this (single-flap, imposed
-    speed) solve does not use."""
-    out = plausibility_warnings(design)
+    speed) solve does not use (``memo``: see :func:`plausibility_warnings`)."""
+    out = plausibility_warnings(design, memo)
     if getattr(design.drive, "spindle", "imposed") == "motor":
         out += ("drive.spindle = 'motor' is used only by the robot model (magswim robot, magswim.simulate_robot); "
                 "this solve imposes the spindle speed, as the paper's model does",)
@@ -223,5 +237,5 @@ def flags(check: MotorCheck) -> dict[str, int]:
     return out
 
 
-__all__ = ["FLAGS", "MotorCheck", "UNKNOWN", "design_warnings", "flags", "in_phase", "motor_check", "plausibility_warnings",
+__all__ = ["FLAGS", "MOTOR_INPUTS", "MotorCheck", "UNKNOWN", "design_warnings", "flags", "in_phase", "motor_check", "plausibility_warnings",
            "warnings_of"]

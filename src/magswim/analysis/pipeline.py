@@ -38,6 +38,7 @@ import types
 from dataclasses import dataclass
 from enum import IntEnum
 
+import numba
 import numpy as np
 from numba import prange
 
@@ -153,6 +154,45 @@ class Rule(IntEnum):
 
 
 N_RULE = len(Rule)
+
+
+class Static(IntEnum):
+    """What a block of a batch carries from one design to the next (float array of
+    :data:`N_STATIC`, NaN: not computed): the analyses of the magnetic kernel alone
+    (:mod:`.frozen`), which read the parameters but not the drive frequency, C_c or the phase.
+    In a frequency sweep each is computed once per block; a design whose other parameters
+    differ from its predecessor's starts afresh (:func:`_same_magnets`). The same computation
+    on the same numbers: the values are the ones the design would get alone, to the last bit."""
+
+    PHASE = 0  # initial_phase(p)
+    E_FR = 1  # frozen_summary(p): energy per revolution, flap frozen [J]
+    PEAK_FR = 2  # its peak torque [N m] (the peak power is this times omega)
+    NFL = 3  # the n_flaps of the two robot values below
+    E_FR_ROBOT = 4  # frozen_robot_energy [J]
+    PEAK_FR_ROBOT = 5  # frozen_robot_peak [N m]
+
+
+N_STATIC = len(Static)
+
+
+@kernel
+def _static_reset(static):
+    for i in range(static.shape[0]):
+        static[i] = np.nan
+
+
+@kernel
+def _same_magnets(p, p_prev):
+    """True when p and p_prev differ at most in omega, C_c and the initial phase (so every
+    :class:`Static` value of one is the other's)."""
+    if p.shape[0] != p_prev.shape[0]:
+        return False
+    for i in range(p.shape[0]):
+        if i == m.P_OMEGA or i == m.P_CC or i == m.P_PHI0:
+            continue
+        if p[i] != p_prev[i]:
+            return False
+    return True
 
 
 def settings(design, stepper: str | None = None) -> np.ndarray:
@@ -860,8 +900,10 @@ def _robot_peak(win_t, tps, t0, T, cycle_time, f, nfl):
 
 
 @kernel
-def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, ev, n_ev, sc):
-    """Every scalar output (:class:`magswim.analysis.outputs.SC`) of a steady window."""
+def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, ev, n_ev, sc, static):
+    """Every scalar output (:class:`magswim.analysis.outputs.SC`) of a steady window; the
+    frozen-flap values from ``static`` (:class:`Static`) where it has them, else computed and
+    stored there."""
     t0 = win_t[0]
     t1 = win_t[win_t.shape[0] - 1]
     z0 = p[m.P_Z0]
@@ -893,7 +935,18 @@ def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, 
     e_robot = _robot_energy(win_t, tps, t0, T, cycle * q[Q.TAU_M], f, omega, nfl)
     if e_robot < 0.0:
         e_robot = nfl * e_flap
-    e_fr, peak_fr, ppeak_fr = frozen_summary(p)
+    if static[Static.E_FR] == static[Static.E_FR]:
+        e_fr = static[Static.E_FR]
+        peak_fr = static[Static.PEAK_FR]
+        ppeak_fr = peak_fr * p[m.P_OMEGA]  # as frozen_summary forms it
+    else:
+        e_fr, peak_fr, ppeak_fr = frozen_summary(p)
+        static[Static.E_FR] = e_fr
+        static[Static.PEAK_FR] = peak_fr
+    if static[Static.NFL] != nfl:
+        static[Static.NFL] = nfl
+        static[Static.E_FR_ROBOT] = frozen_robot_energy(p, nfl, e_fr)
+        static[Static.PEAK_FR_ROBOT] = frozen_robot_peak(p, nfl, peak_fr)
     beats = count_beats(ev, n_ev, z0, q[Q.BEAT_THRESHOLD], t0, t1)
     mv = q[Q.VIRTUAL_MASS]
     sc[SC.frequency_Hz] = f
@@ -926,15 +979,17 @@ def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, 
     sc[SC.tau_m_s] = q[Q.TAU_M]
     sc[SC.tau_p_s] = q[Q.TAU_P]
     sc[SC.reynolds_estimate] = q[Q.REYNOLDS]
-    sc[SC.energy_per_revolution_frozen_robot_J] = frozen_robot_energy(p, nfl, e_fr)
+    sc[SC.energy_per_revolution_frozen_robot_J] = static[Static.E_FR_ROBOT]
     sc[SC.peak_torque_robot_Nm] = _robot_peak(win_t, tps, t0, T, cycle * q[Q.TAU_M], f, nfl)
-    sc[SC.peak_torque_frozen_robot_Nm] = frozen_robot_peak(p, nfl, peak_fr)
+    sc[SC.peak_torque_frozen_robot_Nm] = static[Static.PEAK_FR_ROBOT]
 
 
 @kernel
-def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
+def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, static):
     """One design, whole: the initial phase, C_c (the rule when q[AUTO], starting from ``guess``
-    and ``slope`` when > 0), the steady state, the window and every scalar.
+    and ``slope`` when > 0), the steady state, the window and every scalar. ``static``
+    (:class:`Static`): the magnetic analyses already known for these parameters (NaN where not);
+    what is computed here is stored there.
 
     p_in: packed parameters (not modified); ev: (cap, 4) event buffer; sc (N_SC,): the scalars
     (NaN where undefined); stats (:class:`Stats`). win_t, win_s, y_ends: the window's samples
@@ -946,7 +1001,9 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     for i in range(stats.shape[0]):
         stats[i] = 0.0
     if q[Q.PHASE_AUTO] != 0.0:
-        p[m.P_PHI0] = initial_phase(p)
+        if static[Static.PHASE] != static[Static.PHASE]:
+            static[Static.PHASE] = initial_phase(p)
+        p[m.P_PHI0] = static[Static.PHASE]
     maxp = int(q[Q.MAX_PERIODS])
     maxc = int(q[Q.MAX_CYCLE])
     spp = int(q[Q.SPP])
@@ -1035,7 +1092,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope):
     zmin_run = info[Info.ZMIN_RUN]
     if zmin_win < zmin_run:
         zmin_run = zmin_win
-    scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, wt[:ns], ws[:ns], ye, ev, n_ev, sc)
+    scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, wt[:ns], ws[:ns], ye, ev, n_ev, sc, static)
     stats[Stats.STATUS] = st_run
     return st_run
 
@@ -1052,8 +1109,14 @@ def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, nblock):
     # cold and warm-starts the rest from their neighbours; one event buffer per block, not per
     # design (a large allocation per design serialises the threads)
     nblock = max(1, min(nd, nblock))
-    for b in prange(nblock):
-        _solve_block(P, Q_, ev_cap, SC_, STATS, warm, b * nd // nblock, (b + 1) * nd // nblock)
+    # the blocks are dealt to the threads in a snake (0 1 1 0 0 1 ...): a sweep's cost changes
+    # along it (low frequencies take more steps), and contiguous shares would leave one thread idle
+    nt = max(1, min(nblock, numba.get_num_threads()))
+    for t in prange(nt):
+        for r in range((nblock + nt - 1) // nt):
+            b = r * nt + (t if r % 2 == 0 else nt - 1 - t)
+            if b < nblock:
+                _solve_block(P, Q_, ev_cap, SC_, STATS, warm, b * nd // nblock, (b + 1) * nd // nblock)
 
 
 @kernel
@@ -1068,6 +1131,9 @@ def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
     no_t = np.empty(0)
     no_s = np.empty((0, 2))
     no_y = np.empty((0, m.N_STATE))
+    static = np.empty(N_STATIC)
+    _static_reset(static)
+    p_prev = np.empty(0)
     c1 = -1.0  # the thresholds of the previous two auto designs of the block
     c2 = -1.0
     b_prev = -1.0
@@ -1077,7 +1143,10 @@ def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
             # the neighbour's threshold, extrapolated geometrically from the two before (a sweep
             # moves smoothly), at most a factor 2 away from the neighbour's
             guess = c1 if c2 <= 0.0 else c1 * min(2.0, max(0.5, c1 / c2))
-        st = solve_design(P[i], Q_[i], ev, SC_[i], STATS[i], no_t, no_s, no_y, guess, b_prev)
+        if not _same_magnets(P[i], p_prev):
+            _static_reset(static)
+            p_prev = P[i]
+        st = solve_design(P[i], Q_[i], ev, SC_[i], STATS[i], no_t, no_s, no_y, guess, b_prev, static)
         if Q_[i, Q.AUTO] != 0.0:
             if (st == _OK or st == _NOT_PERIODIC) and STATS[i, Stats.CC_INACTIVE] == 0.0:
                 c2 = c1
@@ -1196,7 +1265,7 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
         win_t = np.empty(n_win)
         win_s = np.empty((n_win, 2))
         y_ends = np.empty((2, m.N_STATE))
-        code = int(fn(p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0))
+        code = int(fn(p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0, np.full(N_STATIC, np.nan)))
         if rule is not None:  # the second pass runs the rule's choice again: keep the rule's record
             for k in (Stats.CC_SOLVES, Stats.CC_SLOPE, Stats.CC_INACTIVE, Stats.CC_LAST):
                 stats[k] = rule[k]
@@ -1225,3 +1294,4 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
     ns = int(stats[Stats.N_SAMPLES])
     return Solution(code, status, message, scalars_from_row(sc), stats, p_run, win_t[:ns].copy(),
                     win_s[:ns].copy(), y_ends.copy(), ev[:min(n_ev, rows)].copy())
+

@@ -1,0 +1,119 @@
+"""Benchmark: this checkout's batch and single solves against an earlier commit, in the same run.
+
+Run:  .venv/bin/python benchmarks/against_commit.py [--ref 44f02fc] [--rounds 2] [--repeat 5]
+
+Absolute rates move by tens of per cent between machines and between hours on a shared one; a
+ratio against the code a target was set on, measured here and now, does not. The earlier commit
+is checked out into a temporary git worktree (removed at the end) and imported from there in a
+child process (``PYTHONPATH``), with its own empty numba cache, so that its first round also
+compiles it; the two are measured in alternation, ``--rounds`` times each, and the best of each
+is kept. Both use only the public API that the earlier commit already had: ``load_design``,
+``with_changes``, ``simulate`` and ``simulate_many`` on the bundled prototype, a 2..7 Hz sweep
+with C_c by the paper's rule, then the same sweep at the C_c each design got.
+
+The default ref, 44f02fc, is the code issue 9 measured its "now" column on (193 designs/s with
+the rule, 1,078 at a fixed C_c, 12 ms and 4.4 ms for one design), so the issue's targets are
+the ratios 2,000 / 193 = 10.4x and 3,000 / 1,078 = 2.8x of that code on any machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+CHILD = r"""
+import json, sys, time
+import numpy as np
+import magswim
+from magswim.batch import simulate_many
+example, n, repeat = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+t = time.perf_counter()
+base = magswim.load_design(example)
+d4 = base.with_changes({"drive.frequency": 4.0})
+magswim.simulate(d4)
+first = time.perf_counter() - t
+freqs = np.linspace(2.0, 7.0, n)
+auto = [base.with_changes({"drive.frequency": float(f), "contact.damping": "auto"}) for f in freqs]
+simulate_many(auto[:4])
+def best(fn):
+    b, out = float("inf"), None
+    for _ in range(repeat):
+        t = time.perf_counter(); out = fn(); b = min(b, time.perf_counter() - t)
+    return b, out
+ta, ds = best(lambda: simulate_many(auto))
+cc = ds["contact_damping_Ns_per_m"].values
+fixed = [d.with_changes({"contact.damping": float(c)}) for d, c in zip(auto, cc)]
+tf, dsf = best(lambda: simulate_many(fixed))
+cc4 = float(magswim.simulate(d4).scalars["contact_damping_Ns_per_m"])
+d4f = d4.with_changes({"contact.damping": cc4})
+ts, _ = best(lambda: magswim.simulate(d4))
+tsf, _ = best(lambda: magswim.simulate(d4f))
+print(json.dumps({"auto": n / ta, "fixed": n / tf, "simulate_ms": ts * 1e3, "simulate_fixed_ms": tsf * 1e3,
+                  "first_s": first, "ok": int((ds["status"].values == "ok").sum()),
+                  "ok_fixed": int((dsf["status"].values == "ok").sum()),
+                  "thrust_4Hz": float(magswim.simulate(d4f).scalars["thrust_per_flap_N"])}))
+"""
+
+
+def run_child(src: str, example: str, n: int, repeat: int, cache: str) -> dict:
+    env = dict(os.environ, PYTHONPATH=src, NUMBA_CACHE_DIR=cache)
+    p = subprocess.run([sys.executable, "-c", CHILD, example, str(n), str(repeat)], env=env, capture_output=True,
+                       text=True, timeout=1800)
+    if p.returncode != 0:
+        raise RuntimeError(f"child for {src} failed: {(p.stderr or p.stdout).strip()[-800:]}")
+    return json.loads(p.stdout.strip().splitlines()[-1])
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--ref", default="44f02fc", help="the earlier commit (default: the code issue 9 measured)")
+    ap.add_argument("--designs", type=int, default=400, help="points of the 2..7 Hz sweep")
+    ap.add_argument("--repeat", type=int, default=5, help="best of this many batches in each round")
+    ap.add_argument("--rounds", type=int, default=2, help="alternating rounds of the two")
+    args = ap.parse_args(argv)
+    print(f"load average {os.getloadavg()[0]:.2f}; {os.cpu_count()} cores; this checkout against {args.ref}")
+    with tempfile.TemporaryDirectory(prefix="magswim-ref-") as tmp:
+        tree = os.path.join(tmp, "ref")
+        subprocess.run(["git", "-C", ROOT, "worktree", "add", "--detach", tree, args.ref], check=True,
+                       capture_output=True, text=True)
+        try:
+            sides = {"ref": (os.path.join(tree, "src"), os.path.join(tree, "examples", "paper-prototype.toml")),
+                     "this": (os.path.join(ROOT, "src"), os.path.join(ROOT, "examples", "paper-prototype.toml"))}
+            got: dict[str, list[dict]] = {"ref": [], "this": []}
+            for r in range(args.rounds):
+                for side, (src, example) in sides.items():
+                    got[side].append(run_child(src, example, args.designs, args.repeat, os.path.join(tmp, f"numba-{side}")))
+                    print(f"  round {r + 1}, {side}: {got[side][-1]}", flush=True)
+        finally:
+            subprocess.run(["git", "-C", ROOT, "worktree", "remove", "--force", tree], capture_output=True)
+    best = {s: {"auto": max(g["auto"] for g in v), "fixed": max(g["fixed"] for g in v),
+                "simulate_ms": min(g["simulate_ms"] for g in v), "simulate_fixed_ms": min(g["simulate_fixed_ms"] for g in v)}
+            for s, v in got.items()}
+    rows = [("simulate_many, C_c by the rule [designs/s]", "auto", True, 2000 / 193),
+            ("simulate_many, C_c fixed [designs/s]", "fixed", True, 3000 / 1078),
+            ("simulate(), C_c by the rule [ms]", "simulate_ms", False, 12 / 2),
+            ("simulate(), C_c fixed [ms]", "simulate_fixed_ms", False, 4.4 / 1)]
+    print(f"\n{'measurement':<44} {args.ref:>10} {'this':>10} {'speed-up':>9} {'issue 9 target':>15}")
+    for label, key, higher, target in rows:
+        a, b = best["ref"][key], best["this"][key]
+        ratio = b / a if higher else a / b
+        print(f"{label:<44} {a:>10.4g} {b:>10.4g} {ratio:>8.2f}x {target:>14.2f}x")
+    first = {s: min(g["first_s"] for g in v[:1]) for s, v in got.items()}
+    print(f"\nfirst import + simulate() with an empty numba cache (round 1): {args.ref} {first['ref']:.1f} s, "
+          f"this {first['this']:.1f} s (issue 9's target: 15 s against its 46-53 s, i.e. about 0.3x)")
+    t_ref, t_this = got["ref"][0]["thrust_4Hz"], got["this"][0]["thrust_4Hz"]
+    print(f"thrust per flap at 4 Hz, the rule's C_c: {args.ref} {t_ref:.10g} N, this {t_this:.10g} N "
+          f"(rel. diff {abs(t_this - t_ref) / abs(t_ref):.1e}; the rule was rewritten since 44f02fc, and two versions of "
+          f"it may choose C_c differently within contact.damping_precision)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
