@@ -21,9 +21,9 @@ from __future__ import annotations
 import os
 from typing import Callable, Iterable
 
-#: rough cold-compile time of the engine, shown in the notice (34.5 s measured for a first
-#: `magswim simulate` on a 2-core development machine, numba 0.68; faster machines need less)
-ENGINE_COMPILE_SECONDS = 35
+#: rough cold-compile time of the engine, shown in the notice (34.5 s for a first `magswim
+#: simulate` on one 2-core development machine, 47-60 s on another, numba 0.68)
+ENGINE_COMPILE_SECONDS = 50
 
 NOTICE = ("compiling the engine (once, about {seconds} s; "
           "later runs load it from the disk cache) ...")
