@@ -105,7 +105,7 @@ def main(argv=None) -> int:
         a, b = best["ref"][key], best["this"][key]
         ratio = b / a if higher else a / b
         print(f"{label:<44} {a:>10.4g} {b:>10.4g} {ratio:>8.2f}x {target:>14.2f}x")
-    first = {s: min(g["first_s"] for g in v[:1]) for s, v in got.items()}
+    first = {s: v[0]["first_s"] for s, v in got.items()}
     print(f"\nfirst import + simulate() with an empty numba cache (round 1): {args.ref} {first['ref']:.1f} s, "
           f"this {first['this']:.1f} s (issue 9's target: 15 s against its 46-53 s, i.e. about 0.3x)")
     t_ref, t_this = got["ref"][0]["thrust_4Hz"], got["this"][0]["thrust_4Hz"]

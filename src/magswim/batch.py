@@ -55,8 +55,8 @@ def _solve_one(design: Design) -> tuple[dict, str, str]:
 
 
 def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: int,
-               progress: Callable[[int], None] | None, done: list[int], warn: "_Warnings") -> None:
-    """Solve designs[idx] with the compiled batch; fill results[i] and their warnings.
+               progress: Callable[[int], None] | None, done: list[int]) -> None:
+    """Solve designs[idx] with the compiled batch; fill results[i] (its scalars: the packed row).
 
     One compiled call for the whole batch (in chunks when ``progress`` is asked for). Describing
     a chunk in this thread while the next one is solved was tried and is slower: the compiled
@@ -85,46 +85,29 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     Q = np.array([q for _p, q in rows])
     SC_ = np.full((len(good), N_SC), np.nan)
     ST = np.zeros((len(good), pl.N_STATS))
-    said: dict = {}  # (cycle, periods) -> (status, message) of a steady solve
     threads = max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS))
     chunk = len(good) if progress is None else max(4 * threads, -(-len(good) // 20))
-
-    def solve(a: int, b: int) -> None:
-        if threads == 1:
-            pl.solve_batch_serial(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True)
-        else:
-            pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, 4 * threads)
-
-    def describe(a: int, b: int) -> None:
-        for k in range(a, b):
-            i = good[k]
-            st = ST[k]
-            code = int(st[pl.Stats.STATUS])
-            if code == int(pl.Status.TOO_MANY_EVENTS) and st[pl.Stats.N_EVENTS] > pl.EVENT_ROWS:
-                s = pl.solve(designs[i], "fast")  # the shared event buffer was too small: alone
-                results[i] = (s.scalars, s.status, s.message)
-                warn.fill(i, designs[i], s.scalars)
-                continue
-            if code == int(pl.Status.OK):  # its message reads the cycle and the periods only
-                key = (int(st[pl.Stats.CYCLE]), int(st[pl.Stats.PERIODS]))
-                if key not in said:
-                    said[key] = pl.describe_stats(code, st, designs[i].solver)
-                status, message = said[key]
-            else:
-                status, message = pl.describe_stats(code, st, designs[i].solver)
-            results[i] = (SC_[k], status, pl.support_note(designs[i], message))  # the packed row (SC)
-            warn.fill(i, designs[i], SC_[k])
-        done[0] += b - a
-        if progress:
-            progress(done[0])
-
     old = numba.get_num_threads()
     try:
         numba.set_num_threads(threads)
         for a in range(0, len(good), chunk):
             b = min(len(good), a + chunk)
-            solve(a, b)
-            describe(a, b)
+            if threads == 1:
+                pl.solve_batch_serial(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True)
+            else:
+                pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, 4 * threads)
+            for k in range(a, b):
+                i = good[k]
+                st = ST[k]
+                if int(st[pl.Stats.STATUS]) == int(pl.Status.TOO_MANY_EVENTS) and st[pl.Stats.N_EVENTS] > pl.EVENT_ROWS:
+                    s = pl.solve(designs[i], "fast")  # the shared event buffer was too small: alone
+                    results[i] = (s.scalars, s.status, s.message)
+                    continue
+                status, message = pl.describe_stats(int(st[pl.Stats.STATUS]), st, designs[i].solver)
+                results[i] = (SC_[k], status, pl.support_note(designs[i], message))
+            done[0] += b - a
+            if progress:
+                progress(done[0])
     finally:
         numba.set_num_threads(old)
 
@@ -144,9 +127,8 @@ def simulate_many(designs: Sequence[Design] | Iterable[Design], *, n_workers: in
     fast = [i for i, d in enumerate(designs) if getattr(d.solver, "engine", "fast") == "fast"]
     slow = [i for i, d in enumerate(designs) if getattr(d.solver, "engine", "fast") != "fast"]
     done = [0]
-    warn = _Warnings(designs)
     if fast:
-        _fast_rows(designs, fast, results, n_workers, progress, done, warn)
+        _fast_rows(designs, fast, results, n_workers, progress, done)
     if slow:
         if n_workers == 1 or len(slow) <= 1:
             for i in slow:
@@ -162,10 +144,7 @@ def simulate_many(designs: Sequence[Design] | Iterable[Design], *, n_workers: in
                     done[0] += 1
                     if progress:
                         progress(done[0])
-    for i in range(n):
-        if not warn.filled[i]:
-            warn.fill(i, designs[i], results[i][0])
-    return results_to_dataset(results, designs, warn)
+    return results_to_dataset(results, designs)
 
 
 def _scalar_matrix(scalars: Sequence) -> np.ndarray:
@@ -183,19 +162,19 @@ def _scalar_matrix(scalars: Sequence) -> np.ndarray:
     return m
 
 
-def results_to_dataset(results: list[tuple], designs: Sequence[Design] | None = None,
-                       warnings: "_Warnings | None" = None) -> xr.Dataset:
+def results_to_dataset(results: list[tuple], designs: Sequence[Design] | None = None) -> xr.Dataset:
     """The batch Dataset of ``(scalars, status, message)`` per design (scalars: a mapping of name
     -> value, or the pipeline's packed row); with ``designs``, the fields that differ between them
-    are coordinates along ``design`` (see :func:`varied_fields`) and the warning variables
-    (:func:`warning_variables`; ``warnings``: those already worked out)."""
-    matrix = _scalar_matrix([r[0] for r in results]).T.copy()  # one contiguous row per variable
-    data = {key: ("design", matrix[j], {"units": unit, "long_name": desc})
+    are coordinates along ``design`` (see :func:`varied_fields`), and the warning variables
+    (:func:`warning_variables`)."""
+    per_design = _scalar_matrix([r[0] for r in results])
+    columns = per_design.T.copy()  # one contiguous array per variable
+    data = {key: ("design", columns[j], {"units": unit, "long_name": desc})
             for j, (key, (unit, desc)) in enumerate(SCALARS.items())}
     data["status"] = ("design", np.array([r[1] for r in results], dtype=object))
     data["message"] = ("design", np.array([r[2] for r in results], dtype=object))
     if designs:
-        data.update(warnings.variables() if warnings is not None else warning_variables(designs, matrix.T))
+        data.update(warning_variables(designs, per_design))
     coords = {"design": np.arange(len(results))}
     for path, values in varied_fields(designs or []).items():
         coords["design_name" if path == "name" else path] = ("design", *_coordinate(path, values))
@@ -209,45 +188,27 @@ def warning_variables(designs: Sequence[Design | None], scalars: Sequence) -> di
     torque) and ``warnings``, every warning of the design joined by ``" | "`` (its plausibility
     warnings, then the motor's: :func:`magswim.analysis.limits.warnings_of`). ``scalars``: per
     design a mapping of name -> value or a packed row (:class:`magswim.analysis.outputs.SC`)."""
-    warn = _Warnings(designs)
+    from .analysis import limits
+
+    n = len(designs)
+    flag = {k: np.full(n, limits.UNKNOWN, dtype=np.int8) for k in limits.FLAGS}  # netCDF's byte
+    text = np.full(n, "", dtype=object)
+    cols = [_SCALAR_INDEX[k] for k in limits.MOTOR_INPUTS]
+    memo: dict = {}  # section objects shared by the designs -> their plausibility warnings
     for i, (d, sc) in enumerate(zip(designs, scalars)):
-        warn.fill(i, d, sc)
-    return warn.variables()
-
-
-class _Warnings:
-    """The warning variables of a batch (:func:`warning_variables`), filled design by design."""
-
-    def __init__(self, designs: Sequence[Design | None]):
-        from .analysis import limits
-
-        self._limits = limits
-        n = len(designs)
-        self.flag = {k: np.full(n, limits.UNKNOWN, dtype=np.int8) for k in limits.FLAGS}  # netCDF's byte
-        self.text = np.full(n, "", dtype=object)
-        self.filled = np.zeros(n, dtype=bool)
-        self._cols = [_SCALAR_INDEX[k] for k in limits.MOTOR_INPUTS]
-        self._memo: dict = {}  # design sections -> their plausibility warnings (limits.plausibility_warnings)
-
-    def fill(self, i: int, design: Design | None, scalars) -> None:
-        """Design ``i`` solved to ``scalars`` (a mapping of name -> value, or a packed row)."""
-        self.filled[i] = True
-        if design is None:
-            return
-        limits = self._limits
-        if isinstance(scalars, np.ndarray):
-            scalars = dict(zip(limits.MOTOR_INPUTS, scalars[self._cols].tolist()))
-        check = limits.motor_check(design, scalars)
+        if d is None:
+            continue
+        if isinstance(sc, np.ndarray):
+            sc = dict(zip(limits.MOTOR_INPUTS, sc[cols].tolist()))
+        check = limits.motor_check(d, sc)
         for k, v in limits.flags(check).items():
-            self.flag[k][i] = v
-        self.text[i] = WARNING_SEPARATOR.join(limits.design_warnings(design, self._memo) + check.warnings)
-
-    def variables(self) -> dict:
-        out = {k: ("design", self.flag[k], {"long_name": meaning, "flag_values": "1 yes, 0 no, -1 unknown"})
-               for k, (_attr, meaning) in self._limits.FLAGS.items()}
-        out["warnings"] = ("design", self.text, {"long_name": "every warning of the point (plausibility, motor), "
-                                                              f"joined by {WARNING_SEPARATOR!r}"})
-        return out
+            flag[k][i] = v
+        text[i] = WARNING_SEPARATOR.join(limits.design_warnings(d, memo) + check.warnings)
+    out = {k: ("design", flag[k], {"long_name": meaning, "flag_values": "1 yes, 0 no, -1 unknown"})
+           for k, (_attr, meaning) in limits.FLAGS.items()}
+    out["warnings"] = ("design", text, {"long_name": "every warning of the point (plausibility, motor), "
+                                                     f"joined by {WARNING_SEPARATOR!r}"})
+    return out
 
 
 #: joins the warnings of one design in the ``warnings`` variable of a batch or sweep

@@ -176,12 +176,6 @@ N_STATIC = len(Static)
 
 
 @kernel
-def _static_reset(static):
-    for i in range(static.shape[0]):
-        static[i] = np.nan
-
-
-@kernel
 def _same_magnets(p, p_prev):
     """True when p and p_prev differ at most in omega, C_c and the initial phase (so every
     :class:`Static` value of one is the other's)."""
@@ -1131,8 +1125,7 @@ def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
     no_t = np.empty(0)
     no_s = np.empty((0, 2))
     no_y = np.empty((0, m.N_STATE))
-    static = np.empty(N_STATIC)
-    _static_reset(static)
+    static = np.empty(N_STATIC)  # reset at the first design: no p_prev has its length
     p_prev = np.empty(0)
     c1 = -1.0  # the thresholds of the previous two auto designs of the block
     c2 = -1.0
@@ -1144,7 +1137,7 @@ def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
             # moves smoothly), at most a factor 2 away from the neighbour's
             guess = c1 if c2 <= 0.0 else c1 * min(2.0, max(0.5, c1 / c2))
         if not _same_magnets(P[i], p_prev):
-            _static_reset(static)
+            static[:] = np.nan
             p_prev = P[i]
         st = solve_design(P[i], Q_[i], ev, SC_[i], STATS[i], no_t, no_s, no_y, guess, b_prev, static)
         if Q_[i, Q.AUTO] != 0.0:
@@ -1294,4 +1287,3 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
     ns = int(stats[Stats.N_SAMPLES])
     return Solution(code, status, message, scalars_from_row(sc), stats, p_run, win_t[:ns].copy(),
                     win_s[:ns].copy(), y_ends.copy(), ev[:min(n_ev, rows)].copy())
-

@@ -8,6 +8,8 @@ string and :data:`MESSAGES` the text (``str.format`` fields: ``cycle``, ``period
 
 from __future__ import annotations
 
+import functools
+import string
 from enum import IntEnum
 
 
@@ -55,11 +57,21 @@ MESSAGES = {
 }
 
 
+#: the fields each message reads
+FIELDS = {code: tuple(name for _text, name, _spec, _conv in string.Formatter().parse(text) if name)
+          for code, text in MESSAGES.items()}
+
+_DEFAULTS = {"cycle": 0, "periods": 0, "max_periods": "?", "damping": float("nan"), "max_steps": "?",
+             "t": float("nan"), "z_mm": float("nan"), "zd": float("nan"), "rtol": float("nan")}
+
+
 def describe(code: int, **fields) -> tuple[str, str]:
-    """(status, message) for ``code`` with the message's fields filled in."""
+    """(status, message) for ``code`` with the message's fields filled in (each distinct message
+    is formatted once: a batch of steady solves shares a handful)."""
     code = Status(int(code))
-    nan = float("nan")
-    defaults = {"cycle": 0, "periods": 0, "max_periods": "?", "damping": nan, "max_steps": "?", "t": nan,
-                "z_mm": nan, "zd": nan, "rtol": nan}
-    defaults.update(fields)
-    return NAMES[code], MESSAGES[code].format(**defaults)
+    return _describe(code, tuple(fields.get(k, _DEFAULTS[k]) for k in FIELDS[code]))
+
+
+@functools.lru_cache(maxsize=4096)
+def _describe(code: Status, values: tuple) -> tuple[str, str]:
+    return NAMES[code], MESSAGES[code].format(**dict(zip(FIELDS[code], values)))
