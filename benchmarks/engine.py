@@ -136,6 +136,7 @@ def main(argv=None):
     from magswim.analysis import outputs
     from magswim.analysis import pipeline as pl
     from magswim.batch import simulate_many
+    from magswim.engine import _loop
     from magswim.engine import Rec, Status
 
     t_import = time.perf_counter() - t_import
@@ -259,25 +260,19 @@ def main(argv=None):
     SC = np.full((n, outputs.N_SC), np.nan)
     ST = np.zeros((n, pl.N_STATS))
     threads = min(2, numba.config.NUMBA_NUM_THREADS)
-    old_threads = numba.get_num_threads()
-    pl.solve_batch_serial(PB[:2], QB[:2], pl.EVENT_ROWS, SC[:2], ST[:2], True)
-    numba.set_num_threads(threads)
-    pl.solve_batch(PB[:4], QB[:4], pl.EVENT_ROWS, SC[:4], ST[:4], True, 4 * threads)
-    numba.set_num_threads(old_threads)
+    adv = _loop.handle()
+    pl.solve_batch(PB[:2], QB[:2], pl.EVENT_ROWS, SC[:2], ST[:2], True, adv)
+    pl.solve_batch(PB[:4], QB[:4], pl.EVENT_ROWS, SC[:4], ST[:4], True, adv, threads)
 
     def serial():
         SC[:] = np.nan
         ST[:] = 0.0
-        pl.solve_batch_serial(PB, QB, pl.EVENT_ROWS, SC, ST, True)
+        pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, adv, 1, 1)
 
     def parallel():
         SC[:] = np.nan
         ST[:] = 0.0
-        numba.set_num_threads(threads)
-        try:
-            pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, 4 * threads)
-        finally:
-            numba.set_num_threads(old_threads)
+        pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, adv, threads)
 
     def counts():
         return int(np.sum(ST[:, pl.Stats.STATUS] == int(Status.OK))), float(np.sum(ST[:, pl.Stats.NSTEPS]))
@@ -302,7 +297,7 @@ def main(argv=None):
     t_refb /= nref
     print(f"\n5. batch of {n} random designs (frequency 3-6 Hz, E, dipole moment, C_d, C_c 5-15 N s/m fixed), "
           f"warm start on; {steps1 / n:.0f} steps per design on average")
-    print(f"   compiled pl.solve_batch_serial, 1 thread   {n / t1:8.0f} designs/s   ({ok1}/{n} ok)")
+    print(f"   compiled pl.solve_batch, 1 thread          {n / t1:8.0f} designs/s   ({ok1}/{n} ok)")
     print(f"   compiled pl.solve_batch, {threads} threads        {n / tn:8.0f} designs/s   ({okn}/{n} ok)   "
           f"speed-up over 1 thread {t1 / tn:.2f}x")
     print(f"   simulate_many(n_workers=1)                 {n / t_api1:8.0f} designs/s   ({ok_api1}/{n} ok)   "

@@ -6,10 +6,10 @@ the batch. The motor's limits and the plausibility warnings are recorded per des
 integer flags ``motor_stalled``, ``over_max_frequency``, ``torque_over_stall`` (1/0, -1
 unknown) and the text ``warnings`` (:func:`warning_variables`).
 
-Designs whose ``solver.engine`` is "fast" (the default) are solved in one
-compiled call (:func:`magswim.analysis.pipeline.solve_batch`: C_c rule when
-'auto', each design starting from its neighbour's C_c, periodic steady state, window,
-scalars), in parallel on numba threads.
+Designs whose ``solver.engine`` is "fast" (the default) are solved by the compiled pipeline
+in blocks (:func:`magswim.analysis.pipeline.solve_batch`: C_c rule when 'auto', each design
+starting from its neighbour's C_c, periodic steady state, window, scalars), in parallel on
+threads (the compiled code releases the GIL).
 Designs that ask for the "reference" engine are solved one by one with
 :func:`magswim.simulate` (in a process pool when ``n_workers`` > 1).
 
@@ -58,14 +58,15 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
                progress: Callable[[int], None] | None, done: list[int]) -> None:
     """Solve designs[idx] with the compiled batch; fill results[i] (its scalars: the packed row).
 
-    One compiled call for the whole batch (in chunks when ``progress`` is asked for). Describing
-    a chunk in this thread while the next one is solved was tried and is slower: the compiled
-    call splits its blocks among the threads in advance, and a thread that the Python work
-    preempts holds up the whole call."""
+    One :func:`~magswim.analysis.pipeline.solve_batch` for the whole batch (in chunks when
+    ``progress`` is asked for). Describing a chunk in this thread while the next one is solved
+    was tried and is slower: the blocks are split among the threads in advance, and a thread
+    that the Python work preempts holds up the whole chunk."""
     import numba
 
     from .analysis import pipeline as pl
     from .analysis.outputs import N_SC
+    from .engine._loop import handle
 
     rows = []
     good = []
@@ -87,29 +88,22 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     ST = np.zeros((len(good), pl.N_STATS))
     threads = max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS))
     chunk = len(good) if progress is None else max(4 * threads, -(-len(good) // 20))
-    old = numba.get_num_threads()
-    try:
-        numba.set_num_threads(threads)
-        for a in range(0, len(good), chunk):
-            b = min(len(good), a + chunk)
-            if threads == 1:
-                pl.solve_batch_serial(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True)
-            else:
-                pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, 4 * threads)
-            for k in range(a, b):
-                i = good[k]
-                st = ST[k]
-                if int(st[pl.Stats.STATUS]) == int(pl.Status.TOO_MANY_EVENTS) and st[pl.Stats.N_EVENTS] > pl.EVENT_ROWS:
-                    s = pl.solve(designs[i], "fast")  # the shared event buffer was too small: alone
-                    results[i] = (s.scalars, s.status, s.message)
-                    continue
-                status, message = pl.describe_stats(int(st[pl.Stats.STATUS]), st, designs[i].solver)
-                results[i] = (SC_[k], status, pl.support_note(designs[i], message))
-            done[0] += b - a
-            if progress:
-                progress(done[0])
-    finally:
-        numba.set_num_threads(old)
+    adv = handle(lambda: pl.compile_for(pl.solve_block, pl.BLOCK_ARGS))
+    for a in range(0, len(good), chunk):
+        b = min(len(good), a + chunk)
+        pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, adv, threads)
+        for k in range(a, b):
+            i = good[k]
+            st = ST[k]
+            if int(st[pl.Stats.STATUS]) == int(pl.Status.TOO_MANY_EVENTS) and st[pl.Stats.N_EVENTS] > pl.EVENT_ROWS:
+                s = pl.solve(designs[i], "fast")  # the shared event buffer was too small: alone
+                results[i] = (s.scalars, s.status, s.message)
+                continue
+            status, message = pl.describe_stats(int(st[pl.Stats.STATUS]), st, designs[i].solver)
+            results[i] = (SC_[k], status, pl.support_note(designs[i], message))
+        done[0] += b - a
+        if progress:
+            progress(done[0])
 
 
 def simulate_many(designs: Sequence[Design] | Iterable[Design], *, n_workers: int | None = None,

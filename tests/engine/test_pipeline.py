@@ -81,7 +81,7 @@ def test_sweep_warm_start_needs_few_solves(prototype):
     Q = np.array([pl.settings(x) for x in designs])
     sc = np.full((len(fs), N_SC), np.nan)
     st = np.zeros((len(fs), pl.N_STATS))
-    pl.solve_batch_serial(P, Q, pl.EVENT_ROWS, sc, st, True)
+    pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, _loop.handle(), threads=1, nblock=1)
     assert np.all(st[:, pl.Stats.STATUS] == Status.OK)
     assert st[:, pl.Stats.CC_SOLVES].mean() <= 3.0
     # the answer is a point of the design's own grid: warm-started, cold, or by the reference

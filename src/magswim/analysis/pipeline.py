@@ -25,7 +25,7 @@ the smallest C_c, to ``contact.damping_precision``, for which the flap magnet ne
 than ``contact.penetration_tolerance`` below the wall during the whole run from rest (a march,
 no shooting), on the grid c0 (1 + precision)^k (see :func:`contact_rule`; docs/model.md). The
 chosen run is the design's result (a march at that C_c). In a batch each design starts from its
-neighbours' threshold and slope (:func:`solve_batch`).
+neighbours' threshold and slope (:func:`solve_block`, :func:`solve_batch`).
 
 All SI. Packed arrays have named layouts: :class:`Q` (settings), :class:`Info` (one steady
 run), :class:`Stats` (one design), :class:`magswim.analysis.outputs.SC` (the scalars).
@@ -33,21 +33,22 @@ run), :class:`Stats` (one design), :class:`magswim.analysis.outputs.SC` (the sca
 
 from __future__ import annotations
 
+import functools
 import math
 import types
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from enum import IntEnum
 
 import numba
 import numpy as np
-from numba import prange
 
 from ..engine import get_engine
 from ..engine._common import state_scales
-from ..engine._loop import N_REC, QUASI_STATIC, Rec, advance, stepper_code
+from ..engine._loop import N_REC, QUASI_STATIC, Rec, advance_of, stepper_code
 from ..engine.status import Status, describe
 from ..physics import model as m
-from ..physics._jit import kernel, parallel_kernel
+from ..physics._jit import JIT_ENABLED, kernel
 from ..physics.beam import support_tip_displacement
 from ..physics.power import absorbed_power
 from ..physics.parameters import THRUST_NOTES
@@ -397,14 +398,16 @@ def _interp_periodic(x, xp, fp, period):
 
 
 @kernel
-def steady(p, q, stop_pen, shoot, spp, ev, y_out, info, ring_s, ring_y, rng):
+def steady(p, q, stop_pen, shoot, spp, ev, y_out, info, ring_s, ring_y, rng, adv):
     """March (with shooting when ``shoot``) from rest at z0 to the periodic steady state.
 
     ev: (cap, 4) events of the whole run (t, kind, z, z'); y_out: the state at the end; info
     (:class:`Info`). spp > 0: period j is sampled into ring_s[(j-1) % max_cycle] ((max_cycle,
     spp, 2)), ring_y[j % (max_cycle+1)] holds the state after period j (after a Newton update,
     the updated state); rng (max_periods, 4) gets each period's ranges (zmin, zmax, z'min, z'max).
-    ``stop_pen``: stop at the first penetration beyond the tolerance. Returns the status code."""
+    ``stop_pen``: stop at the first penetration beyond the tolerance; ``adv``: the integrator's
+    handle (:func:`magswim.engine._loop.handle`). Returns the status code."""
+    advance = advance_of(adv)
     n_st = m.N_STATE
     rtol = q[Q.RTOL]
     atol = rtol * state_scales(p)
@@ -534,7 +537,7 @@ def steady(p, q, stop_pen, shoot, spp, ev, y_out, info, ring_s, ring_y, rng):
 
 
 @kernel
-def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_tail, win_t, win_s, y_ends, rec):
+def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_tail, win_t, win_s, y_ends, rec, adv):
     """The averaging window after a steady run of n periods with cycle ``cycle``: the last
     ``cycle`` periods from the ring buffers, then cycle*(average_cycles-1) more periods
     integrated here. Writes the window's sample times and (z, z') to win_t, win_s (length
@@ -574,6 +577,7 @@ def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_t
             for i in range(spp):
                 win_t[m0 + idx * spp + i] = (j - 1) * tau + i * (tau / spp)
         y_end = np.empty(m.N_STATE)
+        advance = advance_of(adv)
         st = advance(p, y_march, contact, h, n * tau, (n + extra) * tau, rtol, rtol * state_scales(p),
                      win_t[m0:ns], _off(q), ev_tail, win_s[m0:ns], y_end, rec, int(q[Q.STEPPER]))
         for i in range(m.N_STATE):
@@ -587,7 +591,7 @@ def steady_window(p, q, n, cycle, contact, h, y_march, ring_s, ring_y, rng, ev_t
 
 
 @kernel
-def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop):
+def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop, adv):
     """One run of the rule at C_c = c: a sampled march from rest. Returns (status, depth): the
     deepest excursion into the contact band after the start, (z0 + delta_c) - min z [m], from
     the run's minima of z (the events where z' turns positive); inf when the flap went through
@@ -596,7 +600,7 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop):
     p[m.P_CC] = c
     # quasi-static: the run starts on the slow balance, so its transient is the steady motion
     # itself; shooting there skips only the slow decay of the flap's own ringing
-    st = steady(p, q, stop, int(q[Q.STEPPER]) == QUASI_STATIC, int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng)
+    st = steady(p, q, stop, int(q[Q.STEPPER]) == QUASI_STATIC, int(q[Q.SPP]), ev, y, info, ring_s, ring_y, rng, adv)
     if st == _PENETRATED:
         return st, np.inf
     if st == _STOPPED:
@@ -675,7 +679,14 @@ DEFAULT_SLOPE = 1.1
 
 
 @kernel
-def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
+def _put_back(dst, src):
+    """dst[:len(src)] = src, for 1-d arrays."""
+    for i in range(src.shape[0]):
+        dst[i] = src[i]
+
+
+@kernel
+def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv):
     """The paper's rule for C_c (see the module's docstring); p[P_CC] is overwritten.
 
     The answer is a point of the fixed grid g_k = c0 (1 + precision)^k (c0 = q[CC_GUESS], the
@@ -754,7 +765,7 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
             res[Rule.CC] = c
             res[Rule.SOLVES] = solves
             return _BUDGET
-        st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, expect_fail and q[0] == q[0])
+        st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, expect_fail and q[0] == q[0], adv)
         solves += 1
         res[Rule.NFEV] += info[Info.NFEV]
         res[Rule.NSTEPS] += info[Info.NSTEPS]
@@ -820,12 +831,13 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res):
         res[Rule.SOLVES] = solves
         return _NO_DAMPING
     if last_k != kh:  # a failing run came last: put the chosen run back into the buffers
-        ev[:sv_ev.shape[0]] = sv_ev
-        rng[:sv_rng.shape[0]] = sv_rng
-        ring_s[:] = sv_ring_s
-        ring_y[:] = sv_ring_y
-        y[:] = sv_y
-        info[:] = sv_info
+        # (element loops: a slice assignment compiles numba's shape-mismatch error formatting)
+        _put_back(ev.reshape(ev.size), sv_ev.reshape(sv_ev.size))
+        _put_back(rng.reshape(rng.size), sv_rng.reshape(sv_rng.size))
+        _put_back(ring_s.reshape(ring_s.size), sv_ring_s.reshape(sv_ring_s.size))
+        _put_back(ring_y.reshape(ring_y.size), sv_ring_y.reshape(sv_ring_y.size))
+        _put_back(y, sv_y)
+        _put_back(info, sv_info)
     c_hi = c0 * math.exp(max(kh, k_floor) * lr)
     res[Rule.CC] = c_hi
     res[Rule.SOLVES] = solves
@@ -979,7 +991,7 @@ def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, 
 
 
 @kernel
-def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, static):
+def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, static, adv):
     """One design, whole: the initial phase, C_c (the rule when q[AUTO], starting from ``guess``
     and ``slope`` when > 0), the steady state, the window and every scalar. ``static``
     (:class:`Static`): the magnetic analyses already known for these parameters (NaN where not);
@@ -1014,7 +1026,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, sta
     work = 0.0  # steps + events of every run so far (what the budget counts)
     if q[Q.AUTO] != 0.0:
         res = np.zeros(N_RULE)
-        st = contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res)
+        st = contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
         stats[Stats.CC_SOLVES] = res[Rule.SOLVES]
         stats[Stats.CC_LAST] = res[Rule.CC]
         # every run of the rule counts (the chosen one is counted with the run below)
@@ -1038,7 +1050,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, sta
         p[m.P_CC] = res[Rule.CC]
     else:  # a fixed C_c: the march, with shooting (the rule leaves its chosen run in the buffers)
         info[Info.BUDGET] = q[Q.MAX_STEPS]
-        st_run = steady(p, q, _off(q), q[Q.SHOOT] != 0.0, spp, ev, y, info, ring_s, ring_y, rng)
+        st_run = steady(p, q, _off(q), q[Q.SHOOT] != 0.0, spp, ev, y, info, ring_s, ring_y, rng, adv)
         work = info[Info.NSTEPS] + info[Info.N_EVENTS]
     sc[SC.contact_damping_Ns_per_m] = p[m.P_CC]
     n = int(info[Info.PERIODS])
@@ -1068,7 +1080,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, sta
     rec = np.empty(N_REC)
     rec[Rec.BUDGET] = max(q[Q.MAX_STEPS] - work, 1.0) if q[Q.MAX_STEPS] > 0 else 0.0
     st_w, zmin_win, zmax_win = steady_window(p, q, n, cycle, int(info[Info.CONTACT]), int(info[Info.H]), y, ring_s,
-                                              ring_y, rng, ev[min(n_ev, cap):], wt[:ns], ws[:ns], ye, rec)
+                                              ring_y, rng, ev[min(n_ev, cap):], wt[:ns], ws[:ns], ye, rec, adv)
     stats[Stats.NFEV] += rec[Rec.NFEV]
     stats[Stats.NSTEPS] += rec[Rec.NSTEPS]
     n_ev += int(rec[Rec.N_EVENTS])
@@ -1091,36 +1103,62 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, sta
     return st_run
 
 
-@parallel_kernel
-def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, nblock):
-    """solve_design for every row of P (parameters, padded) and Q_ (settings), in parallel
-    blocks; with ``warm``, each auto-C_c design of a block starts the rule from its neighbours'
-    thresholds (the previous one's, extrapolated from the one before) and slope. The rule's
-    answer is a point of each design's own grid, so the warm start changes the number of runs,
-    not the answer."""
+def compile_for(kernel_fn, args) -> None:
+    """Compile (or load from the disk cache) ``kernel_fn`` for the numba types ``args`` without
+    calling it; nothing under ``MAGSWIM_NO_JIT=1``."""
+    if JIT_ENABLED:
+        kernel_fn.compile(args)
+
+
+_F1 = numba.types.float64[::1]
+_F2 = numba.types.float64[:, ::1]
+#: the argument types :func:`solve` calls :func:`solve_design` with (the handle is an int64)
+DESIGN_ARGS = (_F1, _F1, _F2, _F1, _F1, _F1, _F2, _F2, numba.types.float64, numba.types.float64, _F1, numba.types.int64)
+#: the argument types :func:`solve_batch` calls :func:`solve_block` with
+BLOCK_ARGS = (_F2, _F2, numba.types.int64, _F2, _F2, numba.types.boolean, numba.types.int64, numba.types.int64,
+              numba.types.int64)
+
+
+def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, adv, threads=1, nblock=None):
+    """:func:`solve_block` over every row of P (parameters, padded) and Q_ (settings), in
+    ``nblock`` blocks (default 4 per thread) on ``threads`` threads: the compiled code releases
+    the GIL, so Python threads run the blocks in parallel. Each block starts the C_c rule of its
+    first design cold and warm-starts the rest from their neighbours (one event buffer per block,
+    not per design: a large allocation per design serialises the threads). ``adv``: the
+    integrator's handle (:func:`magswim.engine._loop.handle`)."""
     nd = P.shape[0]
-    # ``nblock`` blocks (a few per thread): each block starts the C_c rule of its first design
-    # cold and warm-starts the rest from their neighbours; one event buffer per block, not per
-    # design (a large allocation per design serialises the threads)
-    nblock = max(1, min(nd, nblock))
+    threads = max(1, int(threads))
+    nblock = max(1, min(nd, 4 * threads if nblock is None else nblock))
+    bounds = [(b * nd // nblock, (b + 1) * nd // nblock) for b in range(nblock)]
+    if threads == 1 or nblock == 1:
+        for i0, i1 in bounds:
+            solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1, adv)
+        return
     # the blocks are dealt to the threads in a snake (0 1 1 0 0 1 ...): a sweep's cost changes
     # along it (low frequencies take more steps), and contiguous shares would leave one thread idle
-    nt = max(1, min(nblock, numba.get_num_threads()))
-    for t in prange(nt):
-        for r in range((nblock + nt - 1) // nt):
-            b = r * nt + (t if r % 2 == 0 else nt - 1 - t)
-            if b < nblock:
-                _solve_block(P, Q_, ev_cap, SC_, STATS, warm, b * nd // nblock, (b + 1) * nd // nblock)
+    nt = min(threads, nblock)
+    shares = [[] for _ in range(nt)]
+    for b in range(nblock):
+        r, t = divmod(b, nt)
+        shares[t if r % 2 == 0 else nt - 1 - t].append(bounds[b])
+
+    def run(share):
+        for i0, i1 in share:
+            solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1, adv)
+
+    with ThreadPoolExecutor(max_workers=nt - 1) as pool:
+        futures = [pool.submit(run, share) for share in shares[1:]]
+        run(shares[0])  # this thread takes the first share
+        for f in futures:
+            f.result()
 
 
 @kernel
-def solve_batch_serial(P, Q_, ev_cap, SC_, STATS, warm):
-    """solve_batch on one thread (one block)."""
-    _solve_block(P, Q_, ev_cap, SC_, STATS, warm, 0, P.shape[0])
-
-
-@kernel
-def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
+def solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1, adv):
+    """solve_design for rows i0..i1-1 of P and Q_ into SC_ and STATS; with ``warm``, each
+    auto-C_c design starts the rule from its neighbours' thresholds (the previous one's,
+    extrapolated from the one before) and slope. The rule's answer is a point of each design's
+    own grid, so the warm start changes the number of runs, not the answer."""
     ev = np.empty((ev_cap, 4))
     no_t = np.empty(0)
     no_s = np.empty((0, 2))
@@ -1139,7 +1177,7 @@ def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
         if not _same_magnets(P[i], p_prev):
             static[:] = np.nan
             p_prev = P[i]
-        st = solve_design(P[i], Q_[i], ev, SC_[i], STATS[i], no_t, no_s, no_y, guess, b_prev, static)
+        st = solve_design(P[i], Q_[i], ev, SC_[i], STATS[i], no_t, no_s, no_y, guess, b_prev, static, adv)
         if Q_[i, Q.AUTO] != 0.0:
             if (st == _OK or st == _NOT_PERIODIC) and STATS[i, Stats.CC_INACTIVE] == 0.0:
                 c2 = c1
@@ -1149,29 +1187,24 @@ def _solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1):
                 c1 = c2 = b_prev = -1.0
 
 
-#: the pipeline functions that reach the integrator (and so are rebound by :func:`interpreted`)
+#: the pipeline functions that take the integrator's handle (and so are rebound by :func:`interpreted`)
 _CALLS_ADVANCE = ("steady", "steady_window", "_rule_run", "contact_rule", "solve_design")
-_INTERPRETED: dict = {}
 
 
-def interpreted(advance_fn) -> types.SimpleNamespace:
-    """The pipeline's own source run by the Python interpreter with ``advance_fn`` (the engine
-    contract of :mod:`magswim.engine._loop`) as the integrator: each function that reaches the
-    integrator is rebuilt from its code object over a namespace where ``advance`` is
-    ``advance_fn``. Returns a namespace with those functions (``solve_design``, ...)."""
-    key = id(advance_fn)
-    if key in _INTERPRETED:
-        return _INTERPRETED[key][1]
+@functools.cache
+def interpreted() -> types.SimpleNamespace:
+    """The pipeline's own source run by the Python interpreter, for an integrator that is a
+    Python function (its handle, the last argument, is the function): each function that takes
+    the handle is rebuilt from its code object over a namespace where the others are rebuilt
+    too (a compiled callee cannot take a Python function). Returns a namespace with those
+    functions (``solve_design``, ...)."""
     namespace = dict(globals())
-    namespace["advance"] = advance_fn
     funcs = {}
     for name in _CALLS_ADVANCE:
         src = getattr(globals()[name], "py_func", globals()[name])
         funcs[name] = types.FunctionType(src.__code__, namespace, name, src.__defaults__, src.__closure__)
     namespace.update(funcs)
-    ns = types.SimpleNamespace(**funcs)
-    _INTERPRETED[key] = (advance_fn, ns)
-    return ns
+    return types.SimpleNamespace(**funcs)
 
 
 # ------------------------------------------------------------------ one design from Python
@@ -1240,7 +1273,8 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
     ``stepper``: override ``solver.contact_stepper``; ``p``: packed parameters to use instead
     of the design's (tests)."""
     eng = get_engine(engine or design.solver.engine) if not hasattr(engine, "advance") else engine
-    fn = solve_design if eng.compiled else interpreted(eng.advance).solve_design
+    fn = solve_design if eng.compiled else interpreted().solve_design
+    adv = eng.handle(lambda: compile_for(solve_design, DESIGN_ARGS))
     p = parameters(design) if p is None else np.asarray(p, dtype=float)
     q = settings(design, stepper)
     if not shoot:
@@ -1258,7 +1292,7 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
         win_t = np.empty(n_win)
         win_s = np.empty((n_win, 2))
         y_ends = np.empty((2, m.N_STATE))
-        code = int(fn(p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0, np.full(N_STATIC, np.nan)))
+        code = int(fn(p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0, np.full(N_STATIC, np.nan), adv))
         if rule is not None:  # the second pass runs the rule's choice again: keep the rule's record
             for k in (Stats.CC_SOLVES, Stats.CC_SLOPE, Stats.CC_INACTIVE, Stats.CC_LAST):
                 stats[k] = rule[k]

@@ -34,6 +34,12 @@ class Engine:
     compiled: bool  # True: the pipeline runs compiled around it
     steppers: dict | None = None  # stepper name -> what it adds to ``method`` (None: steppers ignored)
 
+    def handle(self, meanwhile=None):
+        """The integrator as the pipeline takes it (its last argument): for the compiled engine
+        the address of the compiled loop (:func:`magswim.engine._loop.handle`, which runs
+        ``meanwhile``, the caller's own compiling, beside the loop's), else ``advance``."""
+        return _loop.handle(meanwhile) if self.compiled else self.advance
+
     def describe(self, stepper: str) -> str:
         """The method in words with ``stepper`` (a key of :data:`STEPPERS`, or "quasi_static")."""
         if stepper == "quasi_static":

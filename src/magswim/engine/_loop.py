@@ -20,20 +20,31 @@ chosen by name through :data:`STEPPERS`:
 The contract every engine's ``advance`` keeps (the reference engine's is
 :func:`magswim.engine.reference.advance`): arguments
 ``(p, y, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out,
-rec, stepper)``; events (t, kind, z, z') written to ``ev`` (all counted, those beyond its
-length dropped), (z, z') at ``sample_t`` to ``samples``, the final state to ``y_out`` and the
-record of :class:`Rec` to ``rec``; returns the status code (:class:`magswim.engine.status.Status`).
-All SI.
+rec, stepper)`` (types: :data:`ARGS`); events (t, kind, z, z') written to ``ev`` (all counted,
+those beyond its length dropped), (z, z') at ``sample_t`` to ``samples``, the final state to
+``y_out`` and the record of :class:`Rec` to ``rec``; returns the status code
+(:class:`magswim.engine.status.Status`). All SI.
+
+The pipeline above the engine receives the integrator as a *handle* (:func:`handle`): the
+address of the compiled :func:`advance`, which compiled code calls through a function pointer
+(:func:`advance_of`), or a Python function the interpreter calls. Called by pointer, the loop is
+compiled once, in its own module: a direct call would link a copy of it (and of both steppers)
+into every compiled caller, to be optimised and emitted again in each.
 """
 
 from __future__ import annotations
 
+import contextlib
+import functools
+import os
 from enum import IntEnum
 
 import numpy as np
 from numba import njit
+from numba import types as nt
 
 from ..physics import model as m
+from ..physics._jit import JIT_ENABLED, needs_compile
 from . import _dopri5, _radau
 from ._common import EPS, N_BRENT, N_COUNT, Count, brent_next, brent_start, clip_step
 from .status import Status
@@ -483,3 +494,115 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     rec[Rec.RADAU_NFEV] = n_radau_fev
     rec[Rec.RADAU_FALLBACKS] = n_fallback
     return status
+
+
+# ------------------------------------------------------------------ the loop as a handle
+_F1 = nt.float64[::1]
+_F2 = nt.float64[:, ::1]
+#: the argument types of :func:`advance` as the pipeline calls it
+ARGS = (_F1, _F1, nt.int64, nt.int64, nt.float64, nt.float64, nt.float64, _F1, _F1, nt.boolean, _F2, _F2, _F1, _F1,
+        nt.int64)
+#: :func:`advance` as a first-class function type (the status code is an int64)
+FUNCTION = nt.FunctionType(nt.int64(*ARGS))
+
+
+def handle(meanwhile=None):
+    """The compiled loop as the pipeline's integrator handle: the address of :func:`advance`
+    compiled for :data:`ARGS` (compiled, or loaded from the on-disk cache, on the first call);
+    :func:`advance` itself when compiling is off (``MAGSWIM_NO_JIT=1``).
+
+    ``meanwhile``: a function that compiles the caller's own kernels (which call the loop through
+    a pointer, so they compile without it). When the loop is not in the disk cache and there is
+    more than one CPU, a second Python process compiles the loop into the cache while this one
+    runs ``meanwhile``: the first run's compile takes the longer of the two instead of their sum."""
+    if not JIT_ENABLED:
+        return advance
+    if meanwhile is not None and not advance.overloads and _cpus() > 1 and _needs_compile():
+        with _compiling_beside():
+            meanwhile()
+    elif meanwhile is not None:
+        meanwhile()
+    return _address()
+
+
+def _cpus() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _needs_compile() -> bool:
+    return needs_compile([advance])
+
+
+@contextlib.contextmanager
+def _compiling_beside(timeout: float = 600.0):
+    """Compile the loop into the disk cache in a second Python process during the ``with`` block,
+    and wait for it at the end (at most ``timeout`` s; on any failure this process compiles the
+    loop itself, in :func:`_address`)."""
+    import subprocess
+    import sys
+
+    env = dict(os.environ)
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # holds magswim/
+    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", "from magswim.engine._loop import handle; handle()"], env=env,
+                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:
+        proc = None
+    try:
+        yield
+    finally:
+        if proc is not None:
+            try:
+                proc.wait(timeout=timeout)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+
+
+@functools.cache
+def _address() -> int:
+    advance.compile(ARGS)
+    cres = advance.overloads[ARGS]
+    if cres.signature.return_type != nt.int64:  # the type FUNCTION declares
+        raise TypeError(f"advance returns {cres.signature.return_type}, not int64")
+    return cres.library.get_pointer_to_function(cres.fndesc.llvm_func_name)
+
+
+def advance_of(h):
+    """The integrator a handle stands for. Run by the interpreter a handle is the function
+    itself; compiled, an integer handle is the address of the compiled :func:`advance`, called
+    through a function pointer of type :data:`FUNCTION` (:func:`_pointer`)."""
+    return h
+
+
+if JIT_ENABLED:
+    from llvmlite import ir
+    from numba.core import cgutils
+    from numba.extending import intrinsic, overload
+
+    @intrinsic
+    def _pointer(typingctx, address):
+        """A :data:`FUNCTION` value calling the compiled code at ``address`` (numba's own calling
+        convention, so errors propagate as from a direct call)."""
+        if not isinstance(address, nt.Integer):
+            return None
+
+        def codegen(context, builder, sig, args):
+            fn = cgutils.create_struct_proxy(FUNCTION)(context, builder)
+            null = ir.Constant(context.get_value_type(nt.voidptr), None)
+            fn.c_addr = null  # no C wrapper: the call goes through jit_addr
+            fn.py_addr = null
+            fn.jit_addr = builder.inttoptr(args[0], context.get_value_type(nt.voidptr))
+            return fn._getvalue()
+
+        return FUNCTION(address), codegen
+
+    @overload(advance_of)
+    def _advance_of(h):
+        if isinstance(h, nt.Integer):
+            return lambda h: _pointer(h)
+        return None

@@ -11,10 +11,13 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import Iterable
 
 import numba
 
 _DISABLED = os.environ.get("MAGSWIM_NO_JIT", "") == "1"
+#: False under ``MAGSWIM_NO_JIT=1``: the kernels below run as plain Python
+JIT_ENABLED = not _DISABLED
 
 #: the packages whose modules hold compiled code (their sources key the on-disk cache)
 COMPILED_PACKAGES = ("physics", "engine", "analysis")
@@ -58,18 +61,59 @@ if not _DISABLED:
     numba.config.CACHE_DIR = cache_dir()  # read when each kernel below is decorated
 
 
+# ------------------------------------------------------------------ is it in the disk cache?
+# Read the index file the way numba's own look-up does (``numba.core.caching.IndexDataCacheFile``:
+# one ``<function>-<line>.pyXY.nbi`` per function, stamped with the numba version and the source
+# file's mtime and size, that maps ``(signature, target machine, bytecode hash)`` to a data file),
+# without compiling or loading anything. Fail-safe: whenever the answer is not certain (a numba
+# version whose cache internals differ, a plain Python function under ``MAGSWIM_NO_JIT=1`` or
+# ``NUMBA_DISABLE_JIT=1``, an unreadable cache), the answer is "no compile needed".
+
+def _index_needs_compile(dispatcher) -> bool:
+    """True only when ``dispatcher`` certainly has no usable on-disk cache entry.
+
+    Raises on anything unexpected; :func:`needs_compile` turns that into ``False``.
+    """
+    if getattr(dispatcher, "overloads", None):
+        return False  # already compiled (or loaded) in this process
+    cache = getattr(dispatcher, "_cache", None)
+    cache_file = getattr(cache, "_cache_file", None)
+    if cache_file is None:
+        return False  # not a caching dispatcher (NullCache), or unknown internals: cannot tell
+    if not getattr(cache, "_enabled", True):
+        return False
+    index_path = cache_file._index_path
+    if not os.path.isfile(index_path):
+        return True  # never compiled with this numba/Python into this cache directory
+    # numba's own reading of the index: {} when the numba version or the source stamp differ
+    overloads = cache_file._load_index()
+    if not overloads:
+        return True
+    codegen = dispatcher.targetctx.codegen()
+    for key, data_name in overloads.items():
+        # the key numba would compute for this signature on this machine, with this bytecode
+        if cache._index_key(key[0], codegen) == key and os.path.isfile(cache_file._data_path(data_name)):
+            return False
+    return True  # entries exist, but none for this machine or for the current code
+
+
+def needs_compile(dispatchers: Iterable) -> bool:
+    """Whether any of ``dispatchers`` (made by ``numba.njit(cache=True)``) has no usable
+    on-disk cache entry yet, i.e. whether calling it will compile. ``False`` when unsure."""
+    for d in dispatchers:
+        try:
+            if _index_needs_compile(d):
+                return True
+        except Exception:  # noqa: BLE001 - internals of another numba version: stay quiet
+            continue
+    return False
+
+
 def kernel(fn):
     """Compile ``fn`` in nopython mode (cached to disk)."""
     if _DISABLED:
         return fn
     return numba.njit(cache=True, nogil=True)(fn)
-
-
-def parallel_kernel(fn):
-    """Compile ``fn`` with numba's parallel loops (``prange``), cached to disk."""
-    if _DISABLED:
-        return fn
-    return numba.njit(cache=True, nogil=True, parallel=True)(fn)
 
 
 def inline_kernel(fn):
