@@ -228,7 +228,7 @@ def main(argv=None):
     if res_auto is not None:
         table.add(f"simulate_many() {len(freqs)} designs 2..7 Hz, C_c auto", f"{len(freqs) / t_ba:.0f} designs/s",
                   f"{rate_pa:.2f} designs/s", f"{len(freqs) / t_ba / rate_pa:.0f}x",
-                  f"{n_ok}/{len(freqs)} ok, {ms(t_ba)} for the batch, magswim on {nthreads} numba threads; {plain_note}")
+                  f"{n_ok}/{len(freqs)} ok, {ms(t_ba)} for the batch, magswim on {nthreads} threads; {plain_note}")
     else:
         table.add(f"simulate_many() {len(freqs)} designs 2..7 Hz, C_c auto", "FAILED", f"{rate_pa:.2f} designs/s", "-", plain_note)
     try:

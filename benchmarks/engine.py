@@ -140,7 +140,7 @@ def main(argv=None):
     from magswim.engine import Rec, Status
 
     t_import = time.perf_counter() - t_import
-    print(f"numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} numba threads; "
+    print(f"numba {numba.__version__}, {numba.config.NUMBA_NUM_THREADS} threads at most; "
           f"import of magswim + pipeline {t_import * 1e3:.0f} ms\n")
 
     path_name = {pl.PATH_SHOOTING: "shooting", pl.PATH_MARCH: "march"}

@@ -15,8 +15,9 @@ from typing import Callable, Iterable
 
 from .physics._jit import needs_compile
 
-#: rough cold-compile time of the engine, shown in the notice (numba 0.68, 2-core machines)
-ENGINE_COMPILE_SECONDS = 50
+#: rough cold-compile time of the engine, shown in the notice (numba 0.68: 25-40 s on two cores,
+#: the integrator compiled by a second process meanwhile; about 40 s on one)
+ENGINE_COMPILE_SECONDS = 30
 
 NOTICE = ("compiling the engine (once, about {seconds} s; "
           "later runs load it from the disk cache) ...")

@@ -11,6 +11,7 @@ import shutil
 from pathlib import Path
 
 import numba
+import pytest
 
 from magswim.physics import _jit
 
@@ -57,3 +58,65 @@ def test_the_kernels_cache_in_that_folder():
     locator = pipeline.solve_design._cache._cache_path
     assert Path(locator).is_relative_to(Path(numba.config.CACHE_DIR))
     assert Path(numba.config.CACHE_DIR).name == f"magswim-{_jit.source_key()}"
+
+
+PROBE = r"""
+import json, sys
+import numpy as np
+import magswim
+from magswim.analysis import pipeline as pl
+from magswim.batch import simulate_many
+from magswim.engine import _loop
+d = magswim.load_design(sys.argv[1])
+magswim.simulate(d)
+simulate_many([d, d.with_changes({"drive.frequency": 5.0})], n_workers=2)
+out = {}
+for name, disp in (("solve_design", pl.solve_design), ("solve_block", pl.solve_block), ("advance", _loop.advance)):
+    out[name] = [sum(disp.stats.cache_hits.values()), sum(disp.stats.cache_misses.values())]
+print("RESULT=" + json.dumps(out))
+"""
+
+
+def _probe(example: str, env: dict) -> dict:
+    import json
+    import subprocess
+    import sys
+
+    proc = subprocess.run([sys.executable, "-c", PROBE, example], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    assert "Cannot cache" not in proc.stderr, proc.stderr  # numba's NumbaWarning for an uncachable kernel
+    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT=")][-1]
+    return json.loads(line[len("RESULT="):])
+
+
+def test_a_second_process_loads_every_entry_point_from_the_cache(example_path):
+    """What simulate and simulate_many call is loaded from the disk cache by the next process, not
+    compiled again (a kernel numba cannot cache, such as a prange loop calling another kernel,
+    would be compiled anew by every process)."""
+    import os
+
+    if _jit._DISABLED:
+        pytest.skip("MAGSWIM_NO_JIT=1: plain Python, nothing is cached")
+    env = dict(os.environ)
+    _probe(str(example_path), env)  # fills the cache if this session has not yet
+    for name, (hits, misses) in _probe(str(example_path), env).items():
+        assert hits >= 1 and misses == 0, name
+
+
+@pytest.mark.slow
+def test_a_cold_cache_compiles_the_loop_in_a_second_process(example_path, tmp_path):
+    """With an empty cache and two CPUs, a second process compiles the integrator loop while the
+    first compiles the pipeline: the first then loads the loop from the cache (a hit, no miss)."""
+    import os
+
+    from magswim.engine._loop import _cpus
+
+    if _jit._DISABLED:
+        pytest.skip("MAGSWIM_NO_JIT=1: plain Python, nothing is cached")
+    if _cpus() < 2:
+        pytest.skip("one CPU: the loop is compiled in this process")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "numba"))
+    out = _probe(str(example_path), env)
+    assert out["advance"] == [1, 0]  # compiled by the helper process, loaded here
+    assert out["solve_design"][1] == 1 and out["solve_block"][1] == 1  # compiled here

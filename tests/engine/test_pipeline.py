@@ -92,6 +92,25 @@ def test_sweep_warm_start_needs_few_solves(prototype):
     assert magswim.simulate(designs[20], engine="reference").contact_damping_Ns_per_m == sc[20, SC.contact_damping_Ns_per_m]
 
 
+def test_batch_threads_share_the_blocks_exactly(prototype):
+    """solve_batch deals its blocks to the threads: every design is solved once, by the same
+    computation whatever the thread count (the blocks, hence the warm starts, are the same), so
+    two threads give one thread's numbers bit for bit."""
+    designs = [prototype.with_changes({"drive.frequency": float(f)}) for f in np.linspace(2.5, 6.5, 11)]
+    P = np.array([pl.parameters(x) for x in designs])
+    Q = np.array([pl.settings(x) for x in designs])
+    out = {}
+    for threads in (1, 2, 3):
+        sc = np.full((len(designs), N_SC), np.nan)
+        st = np.zeros((len(designs), pl.N_STATS))
+        pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, _loop.handle(), threads=threads, nblock=5)
+        out[threads] = (sc, st)
+    assert np.all(out[1][1][:, pl.Stats.STATUS] == Status.OK)
+    for threads in (2, 3):
+        np.testing.assert_array_equal(out[threads][0], out[1][0])
+        np.testing.assert_array_equal(out[threads][1], out[1][1])
+
+
 def test_batch_uses_the_warm_start(prototype):
     ds = simulate_many([prototype.with_changes({"drive.frequency": f}) for f in (3.0, 3.1, 3.2)], n_workers=1)
     assert list(ds.status.values) == ["ok"] * 3

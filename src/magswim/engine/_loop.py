@@ -514,14 +514,13 @@ def handle(meanwhile=None):
     ``meanwhile``: a function that compiles the caller's own kernels (which call the loop through
     a pointer, so they compile without it). When the loop is not in the disk cache and there is
     more than one CPU, a second Python process compiles the loop into the cache while this one
-    runs ``meanwhile``: the first run's compile takes the longer of the two instead of their sum."""
+    runs ``meanwhile``: the first run's compile takes the longer of the two instead of their sum.
+    Otherwise ``meanwhile`` is not called (the caller's kernels compile when first called)."""
     if not JIT_ENABLED:
         return advance
     if meanwhile is not None and not advance.overloads and _cpus() > 1 and _needs_compile():
         with _compiling_beside():
             meanwhile()
-    elif meanwhile is not None:
-        meanwhile()
     return _address()
 
 
