@@ -120,3 +120,24 @@ def test_a_cold_cache_compiles_the_loop_in_a_second_process(example_path, tmp_pa
     out = _probe(str(example_path), env)
     assert out["advance"] == [1, 0]  # compiled by the helper process, loaded here
     assert out["solve_design"][1] == 1 and out["solve_block"][1] == 1  # compiled here
+
+
+def test_the_compile_helper_can_be_switched_off(monkeypatch):
+    """MAGSWIM_COMPILE_HELPER=0 keeps every compile in this process; and an interpreter that is not
+    Python (an application embedding one) never starts a helper."""
+    import sys
+
+    from magswim.engine import _loop
+
+    monkeypatch.setattr(_loop, "_cpus", lambda: 2)
+    monkeypatch.setenv("MAGSWIM_COMPILE_HELPER", "1")
+    monkeypatch.setattr(sys, "executable", "/usr/bin/python3")
+    assert _loop._helper_allowed()
+    monkeypatch.setenv("MAGSWIM_COMPILE_HELPER", "0")
+    assert not _loop._helper_allowed()
+    monkeypatch.setenv("MAGSWIM_COMPILE_HELPER", "1")
+    monkeypatch.setattr(sys, "executable", "/opt/someapp/bin/someapp")
+    assert not _loop._helper_allowed()
+    monkeypatch.setattr(_loop, "_cpus", lambda: 1)
+    monkeypatch.setattr(sys, "executable", "/usr/bin/python3")
+    assert not _loop._helper_allowed()

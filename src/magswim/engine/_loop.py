@@ -37,6 +37,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import os
+import threading
 from enum import IntEnum
 
 import numpy as np
@@ -518,10 +519,14 @@ def handle(meanwhile=None):
     Otherwise ``meanwhile`` is not called (the caller's kernels compile when first called)."""
     if not JIT_ENABLED:
         return advance
-    if meanwhile is not None and not advance.overloads and _cpus() > 1 and _needs_compile():
-        with _compiling_beside():
-            meanwhile()
-    return _address()
+    with _LOCK:  # one helper process, one compile, whatever the threads
+        if meanwhile is not None and not advance.overloads and _helper_allowed() and _needs_compile():
+            with _compiling_beside():
+                meanwhile()
+        return _address()
+
+
+_LOCK = threading.RLock()
 
 
 def _cpus() -> int:
@@ -529,6 +534,16 @@ def _cpus() -> int:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         return os.cpu_count() or 1
+
+
+def _helper_allowed() -> bool:
+    """A helper process is started only with a second CPU, from a Python interpreter (not an
+    application that embeds one: its ``sys.executable`` is that application), and unless
+    ``MAGSWIM_COMPILE_HELPER=0``."""
+    import sys
+
+    return (_cpus() > 1 and os.environ.get("MAGSWIM_COMPILE_HELPER", "1") != "0"
+            and os.path.basename(sys.executable or "").lower().startswith("python"))
 
 
 def _needs_compile() -> bool:
@@ -553,13 +568,17 @@ def _compiling_beside(timeout: float = 600.0):
         proc = None
     try:
         yield
-    finally:
+    except BaseException:  # an error or an interrupt here: the helper's work is not wanted
         if proc is not None:
-            try:
-                proc.wait(timeout=timeout)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                proc.wait()
+            proc.kill()
+            proc.wait()
+        raise
+    if proc is not None:
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
 
 
 @functools.cache
