@@ -121,7 +121,8 @@ def frozen_summary(p):
                 x = a0 + 0.5 * hp * (_GL_X[g] + 1.0)
                 energy += 0.5 * hp * _GL_W[g] * max(-_frozen_tp(x, p), 0.0)
     # golden-section refinement of the minimum of T around the grid minimum
-    tmin = min(fmin, _golden_min((imin - 1) * h, (imin + 1) * h, p, 0))
+    # (n_flaps = 0, not a literal: the golden section would be compiled for Literal[int](0) too)
+    tmin = min(fmin, _golden_min((imin - 1) * h, (imin + 1) * h, p, np.int64(0)))
     peak = max(0.0, -tmin)
     return energy * reps, peak, peak * p[P_OMEGA]
 

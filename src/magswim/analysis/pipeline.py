@@ -448,7 +448,7 @@ def steady(p, q, stop_pen, shoot, spp, ev, y_out, info, ring_s, ring_y, rng, adv
     status = _NOT_PERIODIC
     cycle = 0
     path = PATH_MARCH
-    first_valid = 0
+    first_valid = np.int64(0)  # not a literal: _steady_cycle would be compiled for Literal[int](0) too
     jumped = False
     n = 0
     t_end = 0.0
