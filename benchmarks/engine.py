@@ -261,18 +261,18 @@ def main(argv=None):
     ST = np.zeros((n, pl.N_STATS))
     threads = min(2, numba.config.NUMBA_NUM_THREADS)
     adv = _loop.handle()
-    pl.solve_batch(PB[:2], QB[:2], pl.EVENT_ROWS, SC[:2], ST[:2], True, adv)
-    pl.solve_batch(PB[:4], QB[:4], pl.EVENT_ROWS, SC[:4], ST[:4], True, adv, threads)
+    pl.solve_batch(PB[:2], QB[:2], pl.EVENT_ROWS, SC[:2], ST[:2], True, adv=adv)
+    pl.solve_batch(PB[:4], QB[:4], pl.EVENT_ROWS, SC[:4], ST[:4], True, adv=adv, threads=threads)
 
     def serial():
         SC[:] = np.nan
         ST[:] = 0.0
-        pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, adv, 1, 1)
+        pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, adv=adv, threads=1, nblock=1)
 
     def parallel():
         SC[:] = np.nan
         ST[:] = 0.0
-        pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, adv, threads)
+        pl.solve_batch(PB, QB, pl.EVENT_ROWS, SC, ST, True, adv=adv, threads=threads)
 
     def counts():
         return int(np.sum(ST[:, pl.Stats.STATUS] == int(Status.OK))), float(np.sum(ST[:, pl.Stats.NSTEPS]))

@@ -62,8 +62,6 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     ``progress`` is asked for). Describing a chunk in this thread while the next one is solved
     was tried and is slower: the blocks are split among the threads in advance, and a thread
     that the Python work preempts holds up the whole chunk."""
-    import numba
-
     from .analysis import pipeline as pl
     from .analysis.outputs import N_SC
     from .engine._loop import handle
@@ -86,12 +84,12 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     Q = np.array([q for _p, q in rows])
     SC_ = np.full((len(good), N_SC), np.nan)
     ST = np.zeros((len(good), pl.N_STATS))
-    threads = max(1, min(n_workers, numba.config.NUMBA_NUM_THREADS))
+    threads = max(1, min(n_workers, os.cpu_count() or 1))
     chunk = len(good) if progress is None else max(4 * threads, -(-len(good) // 20))
     adv = handle(lambda: pl.compile_for(pl.solve_block, pl.BLOCK_ARGS))
     for a in range(0, len(good), chunk):
         b = min(len(good), a + chunk)
-        pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, adv, threads)
+        pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, adv=adv, threads=threads)
         for k in range(a, b):
             i = good[k]
             st = ST[k]

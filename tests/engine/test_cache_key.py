@@ -141,3 +141,39 @@ def test_the_compile_helper_can_be_switched_off(monkeypatch):
     monkeypatch.setattr(_loop, "_cpus", lambda: 1)
     monkeypatch.setattr(sys, "executable", "/usr/bin/python3")
     assert not _loop._helper_allowed()
+
+
+def test_the_pipeline_takes_only_real_handles():
+    """An integer that is not the compiled loop's address never reaches compiled code (it would be
+    called as code): solve_batch refuses it, and takes the handle only by keyword."""
+    import numpy as np
+
+    from magswim.analysis import pipeline as pl
+    from magswim.engine import _loop
+
+    P = np.zeros((1, 40))
+    Q = np.zeros((1, len(pl.Q)))
+    out = np.zeros((1, 1))
+    for bad in (8, 0, True, "advance"):
+        with pytest.raises(TypeError, match="integrator handle"):
+            pl.solve_batch(P, Q, pl.EVENT_ROWS, out, out, True, adv=bad)
+    with pytest.raises(TypeError):
+        pl.solve_batch(P, Q, pl.EVENT_ROWS, out, out, True, 8)  # the old positional nblock
+    assert _loop.check_handle(_loop.handle()) == _loop.handle()
+    assert _loop.check_handle(_loop.advance) is _loop.advance
+
+
+def test_simulate_runs_with_numba_switched_off(example_path):
+    """NUMBA_DISABLE_JIT=1 (numba's own switch) runs the whole pipeline as plain Python."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import sys, magswim; d = magswim.load_design(sys.argv[1]).with_changes({'drive.frequency': 6.0}); "
+            "r = magswim.simulate(d); print('THRUST', r.thrust_per_flap_N, r.status)")
+    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    proc = subprocess.run([sys.executable, "-c", code, str(example_path)], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr
+    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("THRUST")][-1]
+    assert line.split()[2] == "ok" and float(line.split()[1]) > 0.0

@@ -81,7 +81,7 @@ def test_sweep_warm_start_needs_few_solves(prototype):
     Q = np.array([pl.settings(x) for x in designs])
     sc = np.full((len(fs), N_SC), np.nan)
     st = np.zeros((len(fs), pl.N_STATS))
-    pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, _loop.handle(), threads=1, nblock=1)
+    pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, adv=_loop.handle(), threads=1, nblock=1)
     assert np.all(st[:, pl.Stats.STATUS] == Status.OK)
     assert st[:, pl.Stats.CC_SOLVES].mean() <= 3.0
     # the answer is a point of the design's own grid: warm-started, cold, or by the reference
@@ -103,9 +103,10 @@ def test_batch_threads_share_the_blocks_exactly(prototype):
     for threads in (1, 2, 3):
         sc = np.full((len(designs), N_SC), np.nan)
         st = np.zeros((len(designs), pl.N_STATS))
-        pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, _loop.handle(), threads=threads, nblock=5)
+        pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, adv=_loop.handle(), threads=threads, nblock=5)
         out[threads] = (sc, st)
     assert np.all(out[1][1][:, pl.Stats.STATUS] == Status.OK)
+    assert np.all(np.isfinite(out[1][0][:, SC.thrust_per_flap_N]))  # every row solved
     for threads in (2, 3):
         np.testing.assert_array_equal(out[threads][0], out[1][0])
         np.testing.assert_array_equal(out[threads][1], out[1][1])

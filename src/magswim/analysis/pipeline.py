@@ -45,7 +45,7 @@ import numpy as np
 
 from ..engine import get_engine
 from ..engine._common import state_scales
-from ..engine._loop import N_REC, QUASI_STATIC, Rec, advance_of, stepper_code
+from ..engine._loop import N_REC, QUASI_STATIC, Rec, advance_of, check_handle, stepper_code
 from ..engine.status import Status, describe
 from ..physics import model as m
 from ..physics._jit import JIT_ENABLED, kernel
@@ -1119,13 +1119,14 @@ BLOCK_ARGS = (_F2, _F2, numba.types.int64, _F2, _F2, numba.types.boolean, numba.
               numba.types.int64)
 
 
-def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, adv, threads=1, nblock=None):
+def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, *, adv, threads=1, nblock=None):
     """:func:`solve_block` over every row of P (parameters, padded) and Q_ (settings), in
     ``nblock`` blocks (default 4 per thread) on ``threads`` threads: the compiled code releases
     the GIL, so Python threads run the blocks in parallel. Each block starts the C_c rule of its
     first design cold and warm-starts the rest from their neighbours (one event buffer per block,
     not per design: a large allocation per design serialises the threads). ``adv``: the
     integrator's handle (:func:`magswim.engine._loop.handle`)."""
+    adv = check_handle(adv)
     nd = P.shape[0]
     threads = max(1, int(threads))
     nblock = max(1, min(nd, 4 * threads if nblock is None else nblock))

@@ -510,14 +510,16 @@ FUNCTION = nt.FunctionType(nt.int64(*ARGS))
 def handle(meanwhile=None):
     """The compiled loop as the pipeline's integrator handle: the address of :func:`advance`
     compiled for :data:`ARGS` (compiled, or loaded from the on-disk cache, on the first call);
-    :func:`advance` itself when compiling is off (``MAGSWIM_NO_JIT=1``).
+    :func:`advance` itself when compiling is off (``MAGSWIM_NO_JIT=1`` or ``NUMBA_DISABLE_JIT=1``).
+    Never pass the compiled pipeline an integer that this function did not return: compiled
+    code jumps to it (:func:`check_handle` is the check for Python callers).
 
     ``meanwhile``: a function that compiles the caller's own kernels (which call the loop through
     a pointer, so they compile without it). When the loop is not in the disk cache and there is
     more than one CPU, a second Python process compiles the loop into the cache while this one
     runs ``meanwhile``: the first run's compile takes the longer of the two instead of their sum.
     Otherwise ``meanwhile`` is not called (the caller's kernels compile when first called)."""
-    if not JIT_ENABLED:
+    if not JIT_ENABLED or not hasattr(advance, "compile"):  # NUMBA_DISABLE_JIT: a plain function
         return advance
     with _LOCK:  # one helper process, one compile, whatever the threads
         if meanwhile is not None and not advance.overloads and _helper_allowed() and _needs_compile():
@@ -527,6 +529,18 @@ def handle(meanwhile=None):
 
 
 _LOCK = threading.RLock()
+
+
+def check_handle(h):
+    """``h`` if it is a handle the pipeline may take: :func:`handle`'s address of the compiled
+    loop, or a Python function; else TypeError (an integer that is not that address would be
+    called as code)."""
+    if callable(h):
+        return h
+    if isinstance(h, int) and not isinstance(h, bool) and JIT_ENABLED and hasattr(advance, "compile") \
+            and _address.cache_info().currsize and h == _address():
+        return h
+    raise TypeError(f"integrator handle {h!r}: expected engine._loop.handle() or an advance function")
 
 
 def _cpus() -> int:
@@ -551,34 +565,38 @@ def _needs_compile() -> bool:
 
 
 @contextlib.contextmanager
-def _compiling_beside(timeout: float = 600.0):
+def _compiling_beside(timeout: float = 300.0):
     """Compile the loop into the disk cache in a second Python process during the ``with`` block,
     and wait for it at the end (at most ``timeout`` s; on any failure this process compiles the
     loop itself, in :func:`_address`)."""
     import subprocess
     import sys
 
-    env = dict(os.environ)
     root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # holds magswim/
-    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    # -P: not the current folder first; this package's folder only if it is not on the path
+    # already (ahead of the standard library); and nothing compiled unless the helper imports
+    # this very package (another copy would fill another cache folder)
+    code = ("import os, sys\n"
+            f"root = {root!r}\n"
+            "if root not in sys.path: sys.path.insert(0, root)\n"
+            "import magswim\n"
+            "if os.path.dirname(os.path.dirname(os.path.abspath(magswim.__file__))) == root:\n"
+            "    from magswim.engine._loop import handle; handle()\n")
     try:
-        proc = subprocess.Popen([sys.executable, "-c", "from magswim.engine._loop import handle; handle()"], env=env,
-                                stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        proc = subprocess.Popen([sys.executable, "-P", "-c", code], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     except OSError:
         proc = None
     try:
         yield
-    except BaseException:  # an error or an interrupt here: the helper's work is not wanted
         if proc is not None:
-            proc.kill()
-            proc.wait()
-        raise
-    if proc is not None:
-        try:
             proc.wait(timeout=timeout)
-        except subprocess.TimeoutExpired:
+    except BaseException:  # an error, an interrupt or the timeout: the helper's work is not wanted
+        if proc is not None and proc.poll() is None:
             proc.kill()
             proc.wait()
+        if not isinstance(sys.exc_info()[1], subprocess.TimeoutExpired):
+            raise
 
 
 @functools.cache

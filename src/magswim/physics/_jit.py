@@ -16,8 +16,9 @@ from typing import Iterable
 import numba
 
 _DISABLED = os.environ.get("MAGSWIM_NO_JIT", "") == "1"
-#: False under ``MAGSWIM_NO_JIT=1``: the kernels below run as plain Python
-JIT_ENABLED = not _DISABLED
+#: False under ``MAGSWIM_NO_JIT=1`` (the kernels below run as plain Python) or numba's own
+#: ``NUMBA_DISABLE_JIT=1`` (numba then returns the plain functions)
+JIT_ENABLED = not _DISABLED and not numba.config.DISABLE_JIT
 
 #: the packages whose modules hold compiled code (their sources key the on-disk cache)
 COMPILED_PACKAGES = ("physics", "engine", "analysis")
