@@ -2,7 +2,7 @@
 
 Each notebook is executed with nbclient in a fresh kernel of this interpreter, in the notebook's
 own folder (as Jupyter runs it). The notebooks are stored without outputs; nothing is written
-back. The first notebook to run on a clean machine may compile the engine (45-60 s), hence the
+back. The first notebook to run on a clean machine may compile the engine (25-40 s), hence the
 generous per-cell timeout.
 """
 

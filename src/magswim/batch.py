@@ -60,8 +60,8 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
 
     One :func:`~magswim.analysis.pipeline.solve_batch` for the whole batch (in chunks when
     ``progress`` is asked for). Describing a chunk in this thread while the next one is solved
-    was tried and is slower: the blocks are split among the threads in advance, and a thread
-    that the Python work preempts holds up the whole chunk."""
+    was tried, with the earlier ``prange`` kernel, and was slower: the blocks are split among
+    the threads in advance, and a thread that the Python work preempts holds up the whole chunk."""
     from .analysis import pipeline as pl
     from .analysis.outputs import N_SC
     from .engine._loop import handle
@@ -86,7 +86,7 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     ST = np.zeros((len(good), pl.N_STATS))
     threads = max(1, min(n_workers, os.cpu_count() or 1))
     chunk = len(good) if progress is None else max(4 * threads, -(-len(good) // 20))
-    adv = handle(lambda: pl.compile_for(pl.solve_block, pl.BLOCK_ARGS))
+    adv = handle(lambda: pl.compile_for(pl.solve_block, P, Q, pl.EVENT_ROWS, SC_, ST, True, 0, 0, 0))  # (0: an int handle)
     for a in range(0, len(good), chunk):
         b = min(len(good), a + chunk)
         pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, adv=adv, threads=threads)

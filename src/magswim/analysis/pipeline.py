@@ -48,7 +48,7 @@ from ..engine._common import state_scales
 from ..engine._loop import N_REC, QUASI_STATIC, Rec, advance_of, check_handle, stepper_code
 from ..engine.status import Status, describe
 from ..physics import model as m
-from ..physics._jit import JIT_ENABLED, kernel
+from ..physics._jit import kernel
 from ..physics.beam import support_tip_displacement
 from ..physics.power import absorbed_power
 from ..physics.parameters import THRUST_NOTES
@@ -1103,20 +1103,10 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, sta
     return st_run
 
 
-def compile_for(kernel_fn, args) -> None:
-    """Compile (or load from the disk cache) ``kernel_fn`` for the numba types ``args`` without
-    calling it; nothing under ``MAGSWIM_NO_JIT=1``."""
-    if JIT_ENABLED:
-        kernel_fn.compile(args)
-
-
-_F1 = numba.types.float64[::1]
-_F2 = numba.types.float64[:, ::1]
-#: the argument types :func:`solve` calls :func:`solve_design` with (the handle is an int64)
-DESIGN_ARGS = (_F1, _F1, _F2, _F1, _F1, _F1, _F2, _F2, numba.types.float64, numba.types.float64, _F1, numba.types.int64)
-#: the argument types :func:`solve_batch` calls :func:`solve_block` with
-BLOCK_ARGS = (_F2, _F2, numba.types.int64, _F2, _F2, numba.types.boolean, numba.types.int64, numba.types.int64,
-              numba.types.int64)
+def compile_for(kernel_fn, *args) -> None:
+    """Compile (or load from the disk cache) ``kernel_fn`` for the types of the example
+    arguments ``args``, without calling it."""
+    kernel_fn.compile(tuple(numba.typeof(a) for a in args))
 
 
 def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, *, adv, threads=1, nblock=None):
@@ -1275,7 +1265,7 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
     of the design's (tests)."""
     eng = get_engine(engine or design.solver.engine) if not hasattr(engine, "advance") else engine
     fn = solve_design if eng.compiled else interpreted().solve_design
-    adv = eng.handle(lambda: compile_for(solve_design, DESIGN_ARGS))
+    adv = None
     p = parameters(design) if p is None else np.asarray(p, dtype=float)
     q = settings(design, stepper)
     if not shoot:
@@ -1293,7 +1283,10 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
         win_t = np.empty(n_win)
         win_s = np.empty((n_win, 2))
         y_ends = np.empty((2, m.N_STATE))
-        code = int(fn(p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0, np.full(N_STATIC, np.nan), adv))
+        args = (p, q, ev, sc, stats, win_t, win_s, y_ends, -1.0, -1.0, np.full(N_STATIC, np.nan))
+        if adv is None:  # (0: an example of the integer handle)
+            adv = eng.handle(lambda: compile_for(solve_design, *args, 0))
+        code = int(fn(*args, adv))
         if rule is not None:  # the second pass runs the rule's choice again: keep the rule's record
             for k in (Stats.CC_SOLVES, Stats.CC_SLOPE, Stats.CC_INACTIVE, Stats.CC_LAST):
                 stats[k] = rule[k]

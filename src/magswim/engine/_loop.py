@@ -519,10 +519,10 @@ def handle(meanwhile=None):
     more than one CPU, a second Python process compiles the loop into the cache while this one
     runs ``meanwhile``: the first run's compile takes the longer of the two instead of their sum.
     Otherwise ``meanwhile`` is not called (the caller's kernels compile when first called)."""
-    if not JIT_ENABLED or not hasattr(advance, "compile"):  # NUMBA_DISABLE_JIT: a plain function
+    if not JIT_ENABLED:
         return advance
     with _LOCK:  # one helper process, one compile, whatever the threads
-        if meanwhile is not None and not advance.overloads and _helper_allowed() and _needs_compile():
+        if meanwhile is not None and not advance.overloads and _helper_allowed() and needs_compile([advance]):
             with _compiling_beside():
                 meanwhile()
         return _address()
@@ -537,8 +537,7 @@ def check_handle(h):
     called as code)."""
     if callable(h):
         return h
-    if isinstance(h, int) and not isinstance(h, bool) and JIT_ENABLED and hasattr(advance, "compile") \
-            and _address.cache_info().currsize and h == _address():
+    if isinstance(h, int) and not isinstance(h, bool) and _address.cache_info().currsize and h == _address():
         return h
     raise TypeError(f"integrator handle {h!r}: expected engine._loop.handle() or an advance function")
 
@@ -558,10 +557,6 @@ def _helper_allowed() -> bool:
 
     return (_cpus() > 1 and os.environ.get("MAGSWIM_COMPILE_HELPER", "1") != "0"
             and os.path.basename(sys.executable or "").lower().startswith("python"))
-
-
-def _needs_compile() -> bool:
-    return needs_compile([advance])
 
 
 @contextlib.contextmanager
