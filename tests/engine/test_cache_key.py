@@ -163,17 +163,47 @@ def test_the_pipeline_takes_only_real_handles():
     assert _loop.check_handle(_loop.advance) is _loop.advance
 
 
-def test_simulate_runs_with_numba_switched_off(example_path):
-    """NUMBA_DISABLE_JIT=1 (numba's own switch) runs the whole pipeline as plain Python."""
+@pytest.mark.parametrize("switch", ["NUMBA_DISABLE_JIT", "MAGSWIM_NO_JIT"])
+def test_simulate_runs_with_numba_switched_off(example_path, switch):
+    """NUMBA_DISABLE_JIT=1 (numba's own switch) and MAGSWIM_NO_JIT=1 (magswim's) run the whole
+    pipeline, the engine's loop included, as plain Python."""
     import os
     import subprocess
     import sys
 
     code = ("import sys, magswim; d = magswim.load_design(sys.argv[1]).with_changes({'drive.frequency': 6.0}); "
             "r = magswim.simulate(d); print('THRUST', r.thrust_per_flap_N, r.status)")
-    env = dict(os.environ, NUMBA_DISABLE_JIT="1")
+    env = dict(os.environ, **{switch: "1"})
     proc = subprocess.run([sys.executable, "-c", code, str(example_path)], env=env, capture_output=True, text=True,
                           timeout=600)
     assert proc.returncode == 0, proc.stderr
     line = [ln for ln in proc.stdout.splitlines() if ln.startswith("THRUST")][-1]
     assert line.split()[2] == "ok" and float(line.split()[1]) > 0.0
+
+
+def test_a_kernel_decorated_after_the_environment_changed_still_caches_in_magswims_folder():
+    """numba reads its configuration from the environment again at the first compile after any
+    change of the environment, and its cache folder then goes back to $NUMBA_CACHE_DIR or to the
+    __pycache__ beside the source, out of magswim's source-keyed folder. Every magswim decoration
+    sets the folder again, so a module imported after such a change caches where it should."""
+    import os
+    import subprocess
+    import sys
+
+    if _jit._DISABLED:
+        pytest.skip("MAGSWIM_NO_JIT=1: plain Python, nothing is cached")
+    code = (
+        "import os, numba\n"
+        "from pathlib import Path\n"
+        "from magswim.physics import _jit\n"
+        "os.environ['MAGSWIM_TEST_PROBE'] = '1'\n"
+        "numba.njit(lambda x: x + 1)(1)\n"  # numba re-reads the environment here
+        "print('RESET', numba.config.CACHE_DIR != _jit.cache_dir())\n"
+        "from magswim.physics import magnets\n"  # decorated only now
+        "print('IN', Path(magnets.rotor_sum._cache._cache_path).is_relative_to(_jit.cache_dir()))\n")
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    lines = dict(ln.split() for ln in proc.stdout.splitlines() if ln.startswith(("RESET", "IN")))
+    assert lines["RESET"] == "True"  # the situation this test is about (numba 0.68 resets it)
+    assert lines["IN"] == "True"

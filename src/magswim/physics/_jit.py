@@ -1,13 +1,15 @@
-"""The compilation decorator shared by every physics kernel.
+"""The compilation decorator shared by all of magswim's compiled code (:func:`njit`).
 
 Kernels are written once, as scalar functions of floats, and compiled with numba
 (``cache=True``: compiled code is kept on disk between processes, in :func:`cache_dir`). Both engines
 and the post-processing call these same compiled functions, so the physics has
-one source. ``MAGSWIM_NO_JIT=1`` runs them as plain Python (for debugging).
+one source. ``MAGSWIM_NO_JIT=1`` runs them, the engine's loop and the pipeline as plain Python
+(for debugging; as numba's own ``NUMBA_DISABLE_JIT=1`` does).
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import os
 from pathlib import Path
@@ -44,7 +46,13 @@ def cache_dir() -> str:
     editable install after a ``git pull``, say): keyed by every compiled module's source, any
     change starts a fresh cache."""
     base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(cache_base(), "numba")
-    return os.path.join(base, "magswim-" + source_key())
+    return os.path.join(base, "magswim-" + _installed_key())
+
+
+@functools.cache
+def _installed_key() -> str:
+    """:func:`source_key` of the installed package, worked out once (every decoration asks)."""
+    return source_key()
 
 
 def cache_base() -> str:
@@ -58,8 +66,6 @@ def cache_base() -> str:
     return platformdirs.user_cache_dir("magswim", appauthor=False)
 
 
-if not _DISABLED:
-    numba.config.CACHE_DIR = cache_dir()  # read when each kernel below is decorated
 
 
 # ------------------------------------------------------------------ is it in the disk cache?
@@ -110,16 +116,31 @@ def needs_compile(dispatchers: Iterable) -> bool:
     return False
 
 
+def njit(**options):
+    """``numba.njit(cache=True, nogil=True, **options)``, caching in :func:`cache_dir`; the plain
+    function under ``MAGSWIM_NO_JIT=1``. Every compiled function of magswim is made by it.
+
+    numba picks a function's cache folder when the function is decorated, from its
+    ``config.CACHE_DIR``; and it reads its configuration from the environment again at the next
+    compile after any change of the environment, which resets ``CACHE_DIR`` to
+    ``$NUMBA_CACHE_DIR`` (or to none: the ``__pycache__`` beside the source). So the folder is set
+    again at each decoration: a module imported after the program changed its environment still
+    caches in magswim's source-keyed folder."""
+    def decorate(fn):
+        if _DISABLED:
+            return fn
+        numba.config.CACHE_DIR = cache_dir()
+        return numba.njit(cache=True, nogil=True, **options)(fn)
+
+    return decorate
+
+
 def kernel(fn):
     """Compile ``fn`` in nopython mode (cached to disk)."""
-    if _DISABLED:
-        return fn
-    return numba.njit(cache=True, nogil=True)(fn)
+    return njit()(fn)
 
 
 def inline_kernel(fn):
     """A kernel inlined into its callers when they are compiled (numba IR inlining): for the
     small dispatch kernels in the right-hand side, where a call would cost more than the work."""
-    if _DISABLED:
-        return fn
-    return numba.njit(cache=True, nogil=True, inline="always")(fn)
+    return njit(inline="always")(fn)
