@@ -106,7 +106,7 @@ def _event_at(kind, tt, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
     if herm:
         _radau.hermite(tt, t_old, hh, y_old, f_old, y_new, f_new, buf)
     else:
-        _dopri5.dense(tt, t_old, hh, y_old, Q, 2, buf)
+        _dopri5.dense(tt, t_old, hh, y_old, Q, np.int64(2), buf)  # (not a literal 2: see advance)
     return m.event_value(kind, tt, buf, p)
 
 
@@ -178,7 +178,7 @@ def _step_events(na, act, roots, kinds, terms, g, guarded, t_old, t, hh, y_old, 
     zmax = -np.inf
     for a in range(na):
         k = act[a]
-        _dopri5.dense(roots[a], t_old, hh, y_old, Q, 2, buf)
+        _dopri5.dense(roots[a], t_old, hh, y_old, Q, np.int64(2), buf)
         n_ev = _record_event(ev, n_ev, roots[a], kinds[k], buf[0], buf[1])
         zmin = min(zmin, buf[0])
         zmax = max(zmax, buf[0])
@@ -221,7 +221,9 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     nt_z = np.empty(8)
     nt_zd = np.empty(8)
     nt_order = np.zeros(8, np.int64)
-    n_ev = 0
+    # the integer flags and counters passed to other kernels start as np.int64, not as literal
+    # constants: numba would compile a Literal[int] specialisation of each callee beside its int64 one
+    n_ev = np.int64(0)
     ns = sample_t.shape[0]
     isamp = 0
     while isamp < ns and sample_t[isamp] < t0:
@@ -240,7 +242,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
     n_radau_fev = 0
     n_fallback = 0
     terminated = False
-    term_kind = -1
+    term_kind = np.int64(-1)
     term_dir = 0
     r_dir = 0
     for _seg in range(100000):
@@ -276,7 +278,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
         h_prev = 0.0  # size of the step before the current one
         h_last = 0.0
         terminated = False
-        term_kind = -1  # (read above: the event that ended the previous segment)
+        term_kind = np.int64(-1)  # (read above: the event that ended the previous segment)
         while True:
             min_step = 10 * abs(np.nextafter(t, np.inf) - t)
             if h_abs < min_step:
@@ -327,7 +329,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     na += 1
             if step_radau:
                 n_radau_fev += cnt[Count.NFEV] - nf_before
-            r_event = -1
+            r_event = np.int64(-1)
             n_nt = 0
             if step_radau and na > 0:
                 # events inside a Radau step: their roots on the step's quintic Hermite; the first
@@ -368,7 +370,7 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     radau = False
                     may_radau = False
                     h_abs = min(h_abs, SWITCH_HC / cdamp) if cdamp > 0.0 else h_abs
-                    r_event = -1
+                    r_event = np.int64(-1)
                     n_fallback += 1
                     continue
                 na = 0
@@ -428,9 +430,9 @@ def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetrati
                     _radau.hermite(sample_t[isamp], t_old, hh, y_old, f_old, y, f, buf)
                 else:
                     if not have_q:
-                        _dopri5.make_q(K, Q, 2)  # the samples need (z, z') only
+                        _dopri5.make_q(K, Q, np.int64(2))  # the samples need (z, z') only
                         have_q = True
-                    _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, 2, buf)
+                    _dopri5.dense(sample_t[isamp], t_old, hh, y_old, Q, np.int64(2), buf)
                 samples[isamp, 0] = buf[0]
                 samples[isamp, 1] = buf[1]
                 isamp += 1

@@ -66,8 +66,6 @@ def cache_base() -> str:
     return platformdirs.user_cache_dir("magswim", appauthor=False)
 
 
-
-
 # ------------------------------------------------------------------ is it in the disk cache?
 # Read the index file the way numba's own look-up does (``numba.core.caching.IndexDataCacheFile``:
 # one ``<function>-<line>.pyXY.nbi`` per function, stamped with the numba version and the source
