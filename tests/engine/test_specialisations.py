@@ -2,9 +2,8 @@
 
 numba compiles a separate specialisation of a kernel for every distinct set of argument types it
 is called with, and an integer constant written in the call (``f(x, 2)``, or a variable still
-holding ``0`` where the kernel is typed) is its own type, ``Literal[int](2)``. Four kernels of
-the loop had such a second specialisation; made plain int64, the loop compiled in about 21 s
-instead of 25 s (2026-12-24).
+holding ``0`` where the kernel is typed) is its own type, ``Literal[int](2)``: a second
+specialisation, compiled beside the int64 one. Four kernels of the loop had one (2026-12-24).
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ import numpy as np
 
 from ..engine._common import N_BRENT, brent_next, brent_start
 from ..physics._jit import kernel
-from ..physics.model import N_SCALAR, P_NM, P_OMEGA, P_Z0, magnetic_at_call
+from ..physics.model import N_SCALAR, P_NM, P_OMEGA, P_Z0, magnetic_at
 
 @kernel
 def frozen_torque_series(phi, p):
@@ -20,7 +20,7 @@ def frozen_torque_series(phi, p):
     n = phi.shape[0]
     res = np.empty((n, 3))
     for i in range(n):
-        fm, tp, tc, u = magnetic_at_call(p[P_Z0], phi[i], p)
+        fm, tp, tc, u = magnetic_at(p[P_Z0], phi[i], p)
         res[i, 0] = fm
         res[i, 1] = tp
         res[i, 2] = tc
@@ -41,7 +41,7 @@ _FROZEN_PANELS = 4  # Gauss-Legendre panels per interval of one sign
 
 @kernel
 def _frozen_tp(phi, p):
-    return magnetic_at_call(p[P_Z0], phi, p)[1]
+    return magnetic_at(p[P_Z0], phi, p)[1]
 
 
 @kernel
@@ -217,7 +217,7 @@ def _golden_min(lo, hi, p, n_flaps):
 @kernel
 def _force_at_rest(alpha, p):
     """F_m(z0) with rotor magnet 0 an angle alpha before facing the flap."""
-    return magnetic_at_call(p[P_Z0], -alpha, p)[0]
+    return magnetic_at(p[P_Z0], -alpha, p)[0]
 
 
 @kernel
@@ -259,5 +259,5 @@ def mean_attraction(p):
     n = 128 * nm
     s = 0.0
     for i in range(n):
-        s += max(-magnetic_at_call(p[P_Z0], (i + 0.5) * (2.0 * math.pi / n), p)[0], 0.0)
+        s += max(-magnetic_at(p[P_Z0], (i + 0.5) * (2.0 * math.pi / n), p)[0], 0.0)
     return s / n

@@ -265,8 +265,8 @@ def _slow_velocity(p, z, t):
     quasi-static regime starts from it, so that the flap's own fast oscillation is not excited."""
     dz = 1e-6 * max(p[m.P_RM], abs(z))
     dt = 1e-6 / max(p[m.P_OMEGA], 1e-300)
-    gz = (m.magnetic_call(z + dz, t, p)[0] - m.magnetic_call(z - dz, t, p)[0]) / (2 * dz) - p[m.P_KB]
-    gt = (m.magnetic_call(z, t + dt, p)[0] - m.magnetic_call(z, t - dt, p)[0]) / (2 * dt)
+    gz = (m.magnetic(z + dz, t, p)[0] - m.magnetic(z - dz, t, p)[0]) / (2 * dz) - p[m.P_KB]
+    gt = (m.magnetic(z, t + dt, p)[0] - m.magnetic(z, t - dt, p)[0]) / (2 * dt)
     if not gz < 0.0:
         return 0.0
     return -gt / gz
@@ -928,7 +928,7 @@ def scalars(p, q, n, cycle, zmin_run, zmin_win, zmax_win, win_t, win_s, y_ends, 
     tip_min = np.inf
     tps = np.empty(ns)
     for i in range(ns):  # the outputs of model.outputs that the scalars need
-        _fm, tp, tc, _u = m.magnetic_call(win_s[i, 0], win_t[i], p)
+        _fm, tp, tc, _u = m.magnetic(win_s[i, 0], win_t[i], p)
         tip = support_tip_displacement(win_s[i, 0] - z0, p[m.P_LAM], p[m.P_LEN], p[m.P_SUPPORT])
         pabs_max = max(pabs_max, absorbed_power(tp, omega))
         tp_min = min(tp_min, tp)

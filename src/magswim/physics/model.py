@@ -110,20 +110,6 @@ def magnetic(z, t, p):
     return magnetic_at(z, p[P_PHI0] + p[P_OMEGA] * t, p)
 
 
-@kernel
-def magnetic_at_call(z, phi, p):
-    """:func:`magnetic_at` compiled once, as a function of its own: the analyses outside the
-    right-hand side call it (numba compiles every inlined copy again: about 0.2 s each on a cold
-    start), the right-hand side inlines :func:`magnetic_at`."""
-    return magnetic_at(z, phi, p)
-
-
-@kernel
-def magnetic_call(z, t, p):
-    """:func:`magnetic` compiled once, as a function of its own (see :func:`magnetic_at_call`)."""
-    return magnetic_at_call(z, p[P_PHI0] + p[P_OMEGA] * t, p)
-
-
 @inline_kernel
 def fluid(zd, p):
     """F_f [N] at velocity z' [m/s], by the law ``fluid.model``."""
@@ -254,7 +240,7 @@ def initial_mode(t, y, p):
     z = y[0]
     zd = y[1]
     c = 1 if (zd < 0.0 and abs(z - p[P_Z0]) < p[P_BAND]) else 0
-    fm, tp, tc, u = magnetic_call(z, t, p)
+    fm, tp, tc, u = magnetic(z, t, p)
     return c, (1 if tp < 0.0 else 0)
 
 
@@ -266,7 +252,7 @@ OUT_NAMES = ("F_m", "F_e", "F_f", "F_c", "T_paper", "T_complete", "U", "deflecti
 @kernel
 def outputs(t, z, zd, p, out):
     """Instantaneous outputs at (t, z, z'), in the order of OUT_NAMES (SI)."""
-    fm, tp, tc, u = magnetic_call(z, t, p)
+    fm, tp, tc, u = magnetic(z, t, p)
     z0 = p[P_Z0]
     lam = p[P_LAM]
     chi = contact_indicator(z, zd, z0, p[P_BAND])
@@ -288,7 +274,7 @@ def outputs(t, z, zd, p, out):
     out[12] = absorbed_power(tp, p[P_OMEGA])
     out[13] = chi
     out[14] = p[P_PHI0] + p[P_OMEGA] * t
-    f2, tf, tc2, u2 = magnetic_call(z0, t, p)
+    f2, tf, tc2, u2 = magnetic(z0, t, p)
     out[15] = tf
 
 
