@@ -7,7 +7,8 @@ ratio against the code a target was set on, measured here and now, does not. The
 is checked out into a temporary git worktree (removed at the end) and imported from there in a
 child process (``PYTHONPATH``), with its own empty numba cache, so that its first round also
 compiles it; the two are measured in alternation, ``--rounds`` times each, and the best of each
-is kept. Both use only the public API that the earlier commit already had: ``load_design``,
+is kept, of the wall time and of the CPU time (``time.process_time``: it moves less on a shared
+machine). Both use only the public API that the earlier commit already had: ``load_design``,
 ``with_changes``, ``simulate`` and ``simulate_many`` on the bundled prototype, a 2..7 Hz sweep
 with C_c by the paper's rule, then the same sweep at the C_c each design got.
 
@@ -42,20 +43,25 @@ first = time.perf_counter() - t
 freqs = np.linspace(2.0, 7.0, n)
 auto = [base.with_changes({"drive.frequency": float(f), "contact.damping": "auto"}) for f in freqs]
 simulate_many(auto[:4])
-def best(fn):
-    b, out = float("inf"), None
+cpu = {}
+def best(fn, key):
+    b, c, out = float("inf"), float("inf"), None
     for _ in range(repeat):
-        t = time.perf_counter(); out = fn(); b = min(b, time.perf_counter() - t)
+        t = time.perf_counter(); u = time.process_time(); out = fn()
+        c = min(c, time.process_time() - u); b = min(b, time.perf_counter() - t)
+    cpu[key] = c
     return b, out
-ta, ds = best(lambda: simulate_many(auto))
+ta, ds = best(lambda: simulate_many(auto), "auto_cpu_us")
 cc = ds["contact_damping_Ns_per_m"].values
 fixed = [d.with_changes({"contact.damping": float(c)}) for d, c in zip(auto, cc)]
-tf, dsf = best(lambda: simulate_many(fixed))
+tf, dsf = best(lambda: simulate_many(fixed), "fixed_cpu_us")
 cc4 = float(magswim.simulate(d4).scalars["contact_damping_Ns_per_m"])
 d4f = d4.with_changes({"contact.damping": cc4})
-ts, _ = best(lambda: magswim.simulate(d4))
-tsf, _ = best(lambda: magswim.simulate(d4f))
+ts, _ = best(lambda: magswim.simulate(d4), "simulate_cpu_ms")
+tsf, _ = best(lambda: magswim.simulate(d4f), "simulate_fixed_cpu_ms")
 print(json.dumps({"auto": n / ta, "fixed": n / tf, "simulate_ms": ts * 1e3, "simulate_fixed_ms": tsf * 1e3,
+                  "auto_cpu_us": cpu["auto_cpu_us"] / n * 1e6, "fixed_cpu_us": cpu["fixed_cpu_us"] / n * 1e6,
+                  "simulate_cpu_ms": cpu["simulate_cpu_ms"] * 1e3, "simulate_fixed_cpu_ms": cpu["simulate_fixed_cpu_ms"] * 1e3,
                   "first_s": first, "ok": int((ds["status"].values == "ok").sum()),
                   "ok_fixed": int((dsf["status"].values == "ok").sum()),
                   "thrust_4Hz": float(magswim.simulate(d4f).scalars["thrust_per_flap_N"])}))
@@ -93,8 +99,8 @@ def main(argv=None) -> int:
                     print(f"  round {r + 1}, {side}: {got[side][-1]}", flush=True)
         finally:
             subprocess.run(["git", "-C", ROOT, "worktree", "remove", "--force", tree], capture_output=True)
-    best = {s: {"auto": max(g["auto"] for g in v), "fixed": max(g["fixed"] for g in v),
-                "simulate_ms": min(g["simulate_ms"] for g in v), "simulate_fixed_ms": min(g["simulate_fixed_ms"] for g in v)}
+    lower = ("simulate_ms", "simulate_fixed_ms", "auto_cpu_us", "fixed_cpu_us", "simulate_cpu_ms", "simulate_fixed_cpu_ms")
+    best = {s: {k: (min if k in lower else max)(g[k] for g in v) for k in ("auto", "fixed") + lower}
             for s, v in got.items()}
     rows = [("simulate_many, C_c by the rule [designs/s]", "auto", True, 2000 / 193),
             ("simulate_many, C_c fixed [designs/s]", "fixed", True, 3000 / 1078),
@@ -105,6 +111,16 @@ def main(argv=None) -> int:
         a, b = best["ref"][key], best["this"][key]
         ratio = b / a if higher else a / b
         print(f"{label:<44} {a:>10.4g} {b:>10.4g} {ratio:>8.2f}x {target:>14.2f}x")
+    # CPU time moves less than wall time on a shared machine (it does not count the time another
+    # tenant holds the core). For the batch it is the CPU time of every thread, per design: a thread
+    # pool that spins while waiting counts too, and more threads never make it smaller.
+    print(f"\n{'the same in CPU time (process_time)':<44} {args.ref:>10} {'this':>10} {'speed-up':>9}")
+    for label, key in (("simulate_many, C_c by the rule [us/design]", "auto_cpu_us"),
+                       ("simulate_many, C_c fixed [us/design]", "fixed_cpu_us"),
+                       ("simulate(), C_c by the rule [ms]", "simulate_cpu_ms"),
+                       ("simulate(), C_c fixed [ms]", "simulate_fixed_cpu_ms")):
+        a, b = best["ref"][key], best["this"][key]
+        print(f"{label:<44} {a:>10.4g} {b:>10.4g} {a / b:>8.2f}x")
     first = {s: v[0]["first_s"] for s, v in got.items()}
     print(f"\nfirst import + simulate() with an empty numba cache (round 1): {args.ref} {first['ref']:.1f} s, "
           f"this {first['this']:.1f} s (issue 9's target: 15 s against its 46-53 s, i.e. about 0.3x)")
