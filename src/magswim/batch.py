@@ -64,7 +64,7 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     the threads in advance, and a thread that the Python work preempts holds up the whole chunk."""
     from .analysis import pipeline as pl
     from .analysis.outputs import N_SC
-    from .engine._loop import handle
+    from .engine import get_engine
 
     rows = []
     good = []
@@ -86,7 +86,8 @@ def _fast_rows(designs: list[Design], idx: list[int], results: list, n_workers: 
     ST = np.zeros((len(good), pl.N_STATS))
     threads = max(1, min(n_workers, os.cpu_count() or 1))
     chunk = len(good) if progress is None else max(4 * threads, -(-len(good) // 20))
-    adv = handle(lambda: pl.compile_for(pl.solve_block, P, Q, pl.EVENT_ROWS, SC_, ST, True, 0, 0, 0))  # (0: an int handle)
+    # the integrator's handle (the engine contract, as pl.solve takes it; 0: an example int handle)
+    adv = get_engine("fast").handle(lambda: pl.compile_for(pl.solve_block, P, Q, pl.EVENT_ROWS, SC_, ST, True, 0, 0, 0))
     for a in range(0, len(good), chunk):
         b = min(len(good), a + chunk)
         pl.solve_batch(P[a:b], Q[a:b], pl.EVENT_ROWS, SC_[a:b], ST[a:b], True, adv=adv, threads=threads)

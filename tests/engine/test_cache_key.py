@@ -10,7 +10,6 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-import numba
 import pytest
 
 from magswim.physics import _jit
@@ -55,9 +54,11 @@ def test_the_kernels_cache_in_that_folder():
 
     if _jit._DISABLED:
         pytest.skip("MAGSWIM_NO_JIT=1: plain Python, nothing is cached")
+    # (against cache_dir(), not numba.config.CACHE_DIR: numba resets that setting after any change
+    # of the environment, which an earlier test in this process may have made)
     locator = pipeline.solve_design._cache._cache_path
-    assert Path(locator).is_relative_to(Path(numba.config.CACHE_DIR))
-    assert Path(numba.config.CACHE_DIR).name == f"magswim-{_jit.source_key()}"
+    assert Path(locator).is_relative_to(Path(_jit.cache_dir()))
+    assert Path(_jit.cache_dir()).name == f"magswim-{_jit.source_key()}"
 
 
 PROBE = r"""
