@@ -30,15 +30,19 @@ def test_budget_ends_the_solve_with_a_status_that_says_what_to_change(prototype,
 
 def test_budget_bounds_the_whole_contact_rule(prototype):
     """The budget counts every run of the C_c search, not each run alone."""
-    full = magswim.simulate(prototype)
+    # at rtol 1e-10 the whole solve takes more than twice the smallest budget allowed (1,000)
+    design = prototype.with_changes({"solver.rtol": 1e-10})
+    full = magswim.simulate(design)
+    assert full.status == "ok" and full.solver["contact_rule_solves"] >= 2
     cap = int(0.5 * (full.solver["nsteps"] + full.solver["nevents"]))
-    r = magswim.simulate(prototype.with_changes({"solver.max_steps": max(cap, 1000)}))
+    assert cap > 1000
+    r = magswim.simulate(design.with_changes({"solver.max_steps": cap}))
     assert r.status == "budget"
-    assert r.solver["nsteps"] <= max(cap, 1000) * 1.05
+    assert r.solver["nsteps"] <= cap * 1.05
 
 
 def test_a_sweep_records_a_budget_point_and_goes_on(prototype):
-    ds = simulate_many([prototype, prototype.with_changes({"solver.max_steps": 1000}), prototype])
+    ds = simulate_many([prototype, prototype.with_changes({"solver.max_steps": 1000, "solver.rtol": 1e-10}), prototype])
     assert ds["status"].values.tolist() == ["ok", "budget", "ok"]
     assert math.isfinite(float(ds["thrust_per_flap_N"].values[2]))
 

@@ -61,6 +61,12 @@ def test_contact_rule_lands_within_its_precision_of_the_threshold(prototype, f):
     prec = d.contact.damping_precision
     assert c_star * (1 - 1e-5) <= cc <= c_star * (1 + prec), (cc, c_star)
     assert r.solver["contact_rule_solves"] <= 8
+    # the rule's estimate of the threshold between its grid points (the next design's warm start),
+    # from the power law through the chosen run's depth: within a fifth of a grid step of the
+    # bisection, and inside the chosen grid step
+    est = pl.solve(d, "fast").stat(pl.Stats.CC_THRESHOLD)
+    assert cc / (1 + prec) <= est <= cc
+    assert abs(math.log(est / c_star)) < 0.2 * math.log1p(prec), (est, c_star)
 
 
 def test_contact_rule_result_equals_the_fixed_march_at_that_damping(prototype):
@@ -90,6 +96,26 @@ def test_sweep_warm_start_needs_few_solves(prototype):
         cold = magswim.simulate(designs[i]).contact_damping_Ns_per_m
         assert sc[i, SC.contact_damping_Ns_per_m] == cold
     assert magswim.simulate(designs[20], engine="reference").contact_damping_Ns_per_m == sc[20, SC.contact_damping_Ns_per_m]
+
+
+def test_dense_sweep_settles_each_warm_design_in_two_runs(prototype):
+    """Two runs are the fewest the rule can take (a pass at the answer and a fail one grid step
+    below it). A warm start aimed by extrapolating the neighbours' thresholds between the grid
+    points gets there for all but a few designs of a dense sweep after the first three (frequency,
+    and a geometric field); aimed at the neighbour's grid answer it needed a third run for a
+    quarter of them. Counts, not seconds."""
+    for path, values in (("drive.frequency", np.linspace(2.0, 7.0, 200)),
+                         ("rotor.closest_distance", np.linspace(0.0025, 0.0045, 50))):
+        designs = [prototype.with_changes({path: float(v)}) for v in values]
+        P = np.array([pl.parameters(x) for x in designs])
+        Q = np.array([pl.settings(x) for x in designs])
+        sc = np.full((len(values), N_SC), np.nan)
+        st = np.zeros((len(values), pl.N_STATS))
+        pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, adv=_loop.handle(), threads=1, nblock=1)
+        assert np.all(st[:, pl.Stats.STATUS] == Status.OK)
+        warm = st[3:, pl.Stats.CC_SOLVES]
+        assert warm.min() == 2 and warm.max() <= 3, (path, warm)
+        assert np.mean(warm > 2) <= 0.03, (path, warm)  # (where the threshold's curve bends, a third)
 
 
 def test_batch_threads_share_the_blocks_exactly(prototype):

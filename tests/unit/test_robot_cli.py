@@ -51,7 +51,7 @@ def test_swim_json_after_a_failed_solve_is_strict_json(example_path):
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = swim(magswim.load_design(example_path).with_changes({"solver.max_steps": 1000}), frequency=4.0)
+        r = swim(magswim.load_design(example_path).with_changes({"solver.max_steps": 1000, "solver.rtol": 1e-10}), frequency=4.0)
     assert r.status != "ok"
     d = _strict(json.dumps(_clean(r.to_dict()), allow_nan=False))
     assert d["speed_m_per_s"] is None and d["endurance_s"] is None and d["status"] == r.status
@@ -135,7 +135,7 @@ def test_swim_many_is_a_dataset_over_design(prototype):
 
 
 def test_a_failed_solve_is_a_status_not_a_crash(prototype):
-    bad = prototype.with_changes({"solver.max_steps": 1000})
+    bad = prototype.with_changes({"solver.max_steps": 1000, "solver.rtol": 1e-10})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = swim(bad, frequency=4.0)

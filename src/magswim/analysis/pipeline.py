@@ -25,7 +25,7 @@ the smallest C_c, to ``contact.damping_precision``, for which the flap magnet ne
 than ``contact.penetration_tolerance`` below the wall during the whole run from rest (a march,
 no shooting), on the grid c0 (1 + precision)^k (see :func:`contact_rule`; docs/model.md). The
 chosen run is the design's result (a march at that C_c). In a batch each design starts from its
-neighbours' threshold and slope (:func:`solve_block`, :func:`solve_batch`).
+neighbours' thresholds, extrapolated, and slope (:func:`solve_block`, :func:`solve_batch`).
 
 All SI. Packed arrays have named layouts: :class:`Q` (settings), :class:`Info` (one steady
 run), :class:`Stats` (one design), :class:`magswim.analysis.outputs.SC` (the scalars).
@@ -137,6 +137,7 @@ class Stats(IntEnum):
     T_END = 15  # time the last run reached [s]
     Z_END = 16  # z there [m] (where a failed run stopped)
     ZD_END = 17  # z' there [m/s]
+    CC_THRESHOLD = 18  # the rule's estimate of the threshold itself, between the grid points (warm start)
 
 
 N_STATS = len(Stats)
@@ -152,6 +153,7 @@ class Rule(IntEnum):
     NFEV = 4  # right-hand-side evaluations of all the runs
     NSTEPS = 5  # steps of all the runs
     WORK = 6  # steps + located events of all the runs (the budget's measure)
+    THRESHOLD = 7  # the threshold between the grid points, from the chosen run's depth (warm start)
 
 
 N_RULE = len(Rule)
@@ -672,6 +674,27 @@ def _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, kh, k_floor, lr
     return k_next, expect_fail
 
 
+#: a warm start's first run is at the grid point below ceil(x + WARM_BIAS), x the grid position of
+#: the guess (the threshold extrapolated from the neighbours, :func:`solve_block`). Two runs then
+#: settle the answer (a fail just below it, a pass at it, in either order) when the guess is within
+#: -WARM_BIAS..1 - WARM_BIAS grid steps of the threshold (measured over sweeps: docs/performance.md).
+#: Only the number of runs depends on it.
+WARM_BIAS = 0.5
+
+#: a cold start's first run (far from the threshold, there only to aim the next by its depth) is
+#: a probe at this looser tolerance when the design's own is tighter: half the steps at rtol 1e-8,
+#: its depth right to about 1e-3 (a tenth of a grid step at 1 %); it counts as a run but brackets
+#: nothing, so the answer is still a pass at its own tolerance beside a fail one step below.
+PROBE_RTOL = 1e-6
+#: ... and steady to this (the depth to about 1e-4 of itself; a tighter steady test at the probe's
+#: tolerance can take many more periods)
+PROBE_STEADY_TOL = 1e-4
+#: the next run is a probe too when the aim moves C_c by more than this in log (a factor 1.35): the
+#: power law's slope is then not yet measured near the threshold, and the aim may be far off
+PROBE_JUMP = 0.3
+#: at most this many probes in one search
+MAX_PROBES = 8
+
 #: b of D ~ C_c^-b before two runs measure it: 1 for a pure damper; the spring and the rotor's
 #: pull make it steeper (1.10 at 2-4 Hz for the prototype, 0.7 at 7 Hz). Only the number of runs
 #: depends on it.
@@ -703,16 +726,22 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
     rotors), and the secant in (log C_c, log D) lands within a grid step or two. Runs through
     the band give no depth: the next C_c is 4x larger, or the damper estimate m-bar |v| / D*
     from the fastest approach.
-    ``guess`` > 0: start one grid step below it (a neighbouring design's threshold), else below
-    the creep estimate F_a tau_m / D* (F_a the mean attraction on the resting flap: the damping
-    that lets it creep in by D* in one flapping period), or at c0 when nothing attracts it;
-    ``slope`` > 0: the b to use before two runs measure it (else DEFAULT_SLOPE). The start changes the
-    number of runs, never the answer.
+    ``guess`` > 0: the threshold predicted from neighbouring designs (:func:`solve_block`); the
+    first run is at the grid point below ceil(x + WARM_BIAS), x the guess's grid position, and
+    stops at its first penetration. Else (cold) the first run is one grid step below the creep
+    estimate F_a tau_m / D* (F_a the mean attraction on the resting flap: the damping that lets it
+    creep in by D* in one flapping period), or at c0 when nothing attracts it; it is a *probe*,
+    a run at the looser PROBE_RTOL and PROBE_STEADY_TOL whose depth only aims the next run, and
+    so is any run aimed more than PROBE_JUMP (in log C_c) from the one before. A probe counts as a
+    run but never brackets: the answer is always shown by runs at the design's own tolerance.
+    ``slope`` > 0: the b to use before two runs measure it (else DEFAULT_SLOPE). The start changes
+    the number of runs, never the answer.
 
     res (:class:`Rule`, zeros): the chosen C_c (the last one tried when none is found), runs,
     inactive (1: the floor c0 / 4^7, or in the quasi-static regime :data:`QS_DAMPING_FLOOR` of
-    the flap's critical damping, already passes: no damping is needed), b, and the
-    right-hand-side evaluations and steps of all the runs. On return the buffers hold the run at
+    the flap's critical damping, already passes: no damping is needed), b, the
+    right-hand-side evaluations and steps of all the runs, and the threshold between the grid
+    points (where the power law through the chosen run's depth reaches the limit). On return the buffers hold the run at
     the chosen C_c (it is kept when a failing run comes after it).
     Returns the status of the chosen run, or NO_DAMPING."""
     tol = p[m.P_PENTOL]
@@ -737,6 +766,7 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
     have_prev = False
     flat_seen = False
     pass_k0, pass_d0, pass_k, pass_d = big, 0.0, big, 0.0  # the last two passing runs (index, depth)
+    d_hi = 0.0  # the depth of the run at kh
     aims = 0
     last_k = big + 1  # grid index of the last run (big + 1: not a grid point)
     sv_ev = ev[:0].copy()
@@ -752,9 +782,20 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
         # cold: the damping that lets a resting flap creep in by the allowed depth during one
         # flapping period under the mean rotor attraction (a physical scale, often within 2x)
         guess = mean_attraction(p) * q[Q.TAU_M] / target_depth
-    x = math.log(guess / c0) / lr - 1.0 if guess > 0.0 else 0.0
+    x = 0.0
+    if warm:
+        x = math.log(guess / c0) / lr + WARM_BIAS - 1.0
+    elif guess > 0.0:
+        x = math.log(guess / c0) / lr - 1.0
     k_next = int(math.ceil(x))
     expect_fail = warm
+    # cold: the first run only aims (see PROBE_RTOL), unless the tolerance is that loose already
+    probe = not warm and int(q[Q.STEPPER]) != QUASI_STATIC and q[Q.RTOL] < PROBE_RTOL
+    probes = 0
+    q_probe = q.copy()
+    if int(q[Q.STEPPER]) != QUASI_STATIC:
+        q_probe[Q.RTOL] = max(q[Q.RTOL], PROBE_RTOL)
+    q_probe[Q.STEADY_TOL] = max(q[Q.STEADY_TOL], PROBE_STEADY_TOL)
     for _ in range(200):
         k = max(k_next, k_floor)
         c = c0 * math.exp(k * lr)
@@ -765,33 +806,43 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
             res[Rule.CC] = c
             res[Rule.SOLVES] = solves
             return _BUDGET
-        st, depth = _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, expect_fail and q[0] == q[0], adv)
+        is_probe = probe
+        probe = False
+        if is_probe:
+            probes += 1
+        st, depth = _rule_run(p, q_probe if is_probe else q, c, ev, y, info, ring_s, ring_y, rng,
+                              expect_fail and q[0] == q[0], adv)
         solves += 1
         res[Rule.NFEV] += info[Info.NFEV]
         res[Rule.NSTEPS] += info[Info.NSTEPS]
         res[Rule.WORK] += info[Info.NSTEPS] + info[Info.N_EVENTS]
+        if is_probe and st != _OK and st != _NOT_PERIODIC and st != _PENETRATED and st != _BUDGET:
+            k_next = k  # the probe itself failed: the same point at the design's own tolerance
+            continue
         if st != _OK and st != _NOT_PERIODIC and st != _PENETRATED:
             res[Rule.CC] = c
             res[Rule.SOLVES] = solves
             return st  # the integration itself failed
-        last_k = k
-        if depth != depth or depth > target_depth:  # NaN: stopped at its first penetration
-            kl = max(kl, k)
-        else:
-            if k < kh:
-                kh = k
-                st_hi = st
-                # keep this run (the candidate answer) in case a failing run comes after it
-                n_ev = min(int(info[Info.N_EVENTS]), ev.shape[0])
-                n_per = int(info[Info.PERIODS])
-                sv_ev = ev[:n_ev].copy()
-                sv_rng = rng[:n_per].copy()
-                sv_ring_s = ring_s.copy()
-                sv_ring_y = ring_y.copy()
-                sv_y = y.copy()
-                sv_info = info.copy()
-            if k <= k_floor:
-                break  # passes at the floor: no damping is needed
+        if not is_probe:  # a probe aims (below) but shows nothing: neither bracket nor candidate
+            last_k = k
+            if depth != depth or depth > target_depth:  # NaN: stopped at its first penetration
+                kl = max(kl, k)
+            else:
+                if k < kh:
+                    kh = k
+                    st_hi = st
+                    d_hi = depth
+                    # keep this run (the candidate answer) in case a failing run comes after it
+                    n_ev = min(int(info[Info.N_EVENTS]), ev.shape[0])
+                    n_per = int(info[Info.PERIODS])
+                    sv_ev = ev[:n_ev].copy()
+                    sv_rng = rng[:n_per].copy()
+                    sv_ring_s = ring_s.copy()
+                    sv_ring_y = ring_y.copy()
+                    sv_y = y.copy()
+                    sv_info = info.copy()
+                if k <= k_floor:
+                    break  # passes at the floor: no damping is needed
         if kh == kl + 1:
             break
         # slope of log D against log C_c from the last two runs with a depth
@@ -811,7 +862,7 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
         # flat: where the depth through the last two passing runs reaches the limit (linear in log
         # C_c: the static pull sets it, the damper only slows the creep); at most 3 aims in a row
         x_pass = np.nan
-        if 0.0 < depth <= target_depth and k != pass_k:
+        if 0.0 < depth <= target_depth and k != pass_k and not is_probe:
             pass_k0, pass_d0, pass_k, pass_d = pass_k, pass_d, k, depth
         if (flat_seen and kl > -big and pass_k0 < big and pass_d0 != pass_d
                 and (pass_d0 - pass_d) * (pass_k0 - pass_k) < 0.0):
@@ -822,6 +873,12 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
                 aims = 0
         k_next, expect_fail = _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, kh, k_floor, lr, c0,
                                    c_wall, big)
+        # an aim far from this run (by a power law not yet measured near the threshold) is unlikely
+        # to hit the answer or its neighbour: the run there is a probe too
+        if (q_probe[Q.RTOL] > q[Q.RTOL] and not flat_seen and probes < MAX_PROBES
+                and abs(k_next - k) * lr > PROBE_JUMP):
+            probe = True
+            expect_fail = False
         if k_next > k_ceiling:
             res[Rule.CC] = c0 * math.exp(k_next * lr)
             res[Rule.SOLVES] = solves
@@ -843,6 +900,12 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
     res[Rule.SOLVES] = solves
     res[Rule.INACTIVE] = 1.0 if kh <= k_floor else 0.0
     res[Rule.SLOPE] = b
+    # the threshold between the grid points: where the power law through the chosen run's depth
+    # reaches the limit, inside (kh - 1, kh] (the run at kh - 1 failed)
+    x_hi = float(kh)
+    if kl == kh - 1 and 0.0 < d_hi < np.inf:
+        x_hi = min(float(kh), max(kh - 1.0, kh + math.log(d_hi / target_depth) / (b * lr)))
+    res[Rule.THRESHOLD] = c0 * math.exp(x_hi * lr)
     p[m.P_CC] = c_hi
     return st_hi
 
@@ -1046,6 +1109,7 @@ def solve_design(p_in, q, ev, sc, stats, win_t, win_s, y_ends, guess, slope, sta
             return st
         stats[Stats.CC_SLOPE] = res[Rule.SLOPE]
         stats[Stats.CC_INACTIVE] = res[Rule.INACTIVE]
+        stats[Stats.CC_THRESHOLD] = res[Rule.THRESHOLD]
         st_run = st
         p[m.P_CC] = res[Rule.CC]
     else:  # a fixed C_c: the march, with shooting (the rule leaves its chosen run in the buffers)
@@ -1147,35 +1211,43 @@ def solve_batch(P, Q_, ev_cap, SC_, STATS, warm, *, adv, threads=1, nblock=None)
 @kernel
 def solve_block(P, Q_, ev_cap, SC_, STATS, warm, i0, i1, adv):
     """solve_design for rows i0..i1-1 of P and Q_ into SC_ and STATS; with ``warm``, each
-    auto-C_c design starts the rule from its neighbours' thresholds (the previous one's,
-    extrapolated from the one before) and slope. The rule's answer is a point of each design's
-    own grid, so the warm start changes the number of runs, not the answer."""
+    auto-C_c design starts the rule from its neighbours' thresholds (:data:`Stats.CC_THRESHOLD`,
+    between the grid points: extrapolated in log C_c through the previous three, or two, or the
+    previous one) and slope. The rule's answer is a point of each design's own grid, so the warm
+    start changes the number of runs, not the answer."""
     ev = np.empty((ev_cap, 4))
     no_t = np.empty(0)
     no_s = np.empty((0, 2))
     no_y = np.empty((0, m.N_STATE))
     static = np.empty(N_STATIC)  # reset at the first design: no p_prev has its length
     p_prev = np.empty(0)
-    c1 = -1.0  # the thresholds of the previous two auto designs of the block
+    c1 = -1.0  # the thresholds of the previous three auto designs of the block (-1: none)
     c2 = -1.0
+    c3 = -1.0
     b_prev = -1.0
     for i in range(i0, i1):
         guess = -1.0
         if warm and c1 > 0.0:
-            # the neighbour's threshold, extrapolated geometrically from the two before (a sweep
-            # moves smoothly), at most a factor 2 away from the neighbour's
-            guess = c1 if c2 <= 0.0 else c1 * min(2.0, max(0.5, c1 / c2))
+            # a sweep moves smoothly: the quadratic (or line) in log C_c through the thresholds
+            # before, at most a factor 2 away from the neighbour's
+            if c2 <= 0.0:
+                guess = c1
+            elif c3 <= 0.0:
+                guess = c1 * min(2.0, max(0.5, c1 / c2))
+            else:
+                guess = c1 * min(2.0, max(0.5, (c1 / c2) ** 2 * (c3 / c2)))
         if not _same_magnets(P[i], p_prev):
             static[:] = np.nan
             p_prev = P[i]
         st = solve_design(P[i], Q_[i], ev, SC_[i], STATS[i], no_t, no_s, no_y, guess, b_prev, static, adv)
         if Q_[i, Q.AUTO] != 0.0:
             if (st == _OK or st == _NOT_PERIODIC) and STATS[i, Stats.CC_INACTIVE] == 0.0:
+                c3 = c2
                 c2 = c1
-                c1 = SC_[i, SC.contact_damping_Ns_per_m]
+                c1 = STATS[i, Stats.CC_THRESHOLD]
                 b_prev = STATS[i, Stats.CC_SLOPE]
             else:
-                c1 = c2 = b_prev = -1.0
+                c1 = c2 = c3 = b_prev = -1.0
 
 
 #: the pipeline functions that take the integrator's handle (and so are rebound by :func:`interpreted`)
@@ -1288,7 +1360,7 @@ def solve(design, engine=None, *, shoot: bool = True, stepper: str | None = None
             adv = eng.handle(lambda: compile_for(solve_design, *args, 0))
         code = int(fn(*args, adv))
         if rule is not None:  # the second pass runs the rule's choice again: keep the rule's record
-            for k in (Stats.CC_SOLVES, Stats.CC_SLOPE, Stats.CC_INACTIVE, Stats.CC_LAST):
+            for k in (Stats.CC_SOLVES, Stats.CC_SLOPE, Stats.CC_INACTIVE, Stats.CC_LAST, Stats.CC_THRESHOLD):
                 stats[k] = rule[k]
         n_ev = int(stats[Stats.N_EVENTS])
         if code == _TOO_MANY and n_ev > rows and rows < _MAX_EVENT_ROWS:
