@@ -29,13 +29,17 @@ def test_budget_ends_the_solve_with_a_status_that_says_what_to_change(prototype,
 
 
 def test_budget_bounds_the_whole_contact_rule(prototype):
-    """The budget counts every run of the C_c search, not each run alone."""
-    # at rtol 1e-10 the whole solve takes more than twice the smallest budget allowed (1,000)
+    """The budget counts every run of the C_c search, not each run alone: a budget between the
+    largest run (the chosen one, a march at the chosen C_c) and the whole solve stops it."""
+    # at rtol 1e-10 the runs take more than the smallest budget allowed (1,000)
     design = prototype.with_changes({"solver.rtol": 1e-10})
     full = magswim.simulate(design)
     assert full.status == "ok" and full.solver["contact_rule_solves"] >= 2
-    cap = int(0.5 * (full.solver["nsteps"] + full.solver["nevents"]))
-    assert cap > 1000
+    total = full.solver["nsteps"] + full.solver["nevents"]
+    chosen = pl.solve(design.with_changes({"contact.damping": full.contact_damping_Ns_per_m}), "fast", shoot=False)
+    largest = chosen.stat(pl.Stats.NSTEPS) + chosen.stat(pl.Stats.N_EVENTS)
+    cap = int((largest + total) / 2)
+    assert 1000 < largest < cap < total
     r = magswim.simulate(design.with_changes({"solver.max_steps": cap}))
     assert r.status == "budget"
     assert r.solver["nsteps"] <= cap * 1.05

@@ -69,6 +69,28 @@ def test_contact_rule_lands_within_its_precision_of_the_threshold(prototype, f):
     assert abs(math.log(est / c_star)) < 0.2 * math.log1p(prec), (est, c_star)
 
 
+@pytest.mark.parametrize("changes", [
+    {"drive.frequency": 7.0},  # a cold start whose first aims are far off: three probes
+    {"contact.damping_precision": 0.5},  # a coarse grid: no probes
+    {"rotor.closest_distance": 0.012, "drive.frequency": 2.0},  # a weak pull: the depth barely follows C_c
+])
+def test_the_rules_answer_passes_and_the_grid_point_below_fails(prototype, changes):
+    """Whatever the search did (probes at a looser tolerance included), its answer is shown at the
+    design's own tolerance: a plain march at the chosen C_c passes, one at the grid point below fails."""
+    d = prototype.with_changes(changes)
+    r = pl.solve(d, "fast")
+    assert r.status == "ok" and r.stat(pl.Stats.CC_INACTIVE) == 0.0
+    cc = r.scalars["contact_damping_Ns_per_m"]
+    tol = d.derived.penetration_tolerance
+
+    def fails(c):
+        s = pl.solve(d.with_changes({"contact.damping": c}), "fast", shoot=False)
+        return s.status == "penetrated" or s.scalars["max_penetration_m"] > tol
+
+    assert not fails(cc)
+    assert fails(cc / (1 + d.contact.damping_precision))
+
+
 def test_contact_rule_result_equals_the_fixed_march_at_that_damping(prototype):
     """simulate() with 'auto' reports the march at the chosen C_c: the same numbers as a fixed-C_c
     march there."""

@@ -692,6 +692,9 @@ PROBE_STEADY_TOL = 1e-4
 #: the next run is a probe too when the aim moves C_c by more than this in log (a factor 1.35): the
 #: power law's slope is then not yet measured near the threshold, and the aim may be far off
 PROBE_JUMP = 0.3
+#: ... and moves by at least this many grid points (on a coarse grid, a probe at the point beside a
+#: probe only bounces between the two)
+PROBE_MIN_STEPS = 4
 #: at most this many probes in one search
 MAX_PROBES = 8
 
@@ -732,8 +735,11 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
     estimate F_a tau_m / D* (F_a the mean attraction on the resting flap: the damping that lets it
     creep in by D* in one flapping period), or at c0 when nothing attracts it; it is a *probe*,
     a run at the looser PROBE_RTOL and PROBE_STEADY_TOL whose depth only aims the next run, and
-    so is any run aimed more than PROBE_JUMP (in log C_c) from the one before. A probe counts as a
-    run but never brackets: the answer is always shown by runs at the design's own tolerance.
+    so is any run outside a bracket aimed more than PROBE_JUMP (in log C_c) and PROBE_MIN_STEPS
+    grid points from the one before (no probes on a grid coarser than that, at an rtol already
+    that loose, or quasi-static). A probe counts as a run but never brackets: the answer, the run
+    kept and NO_DAMPING come only from runs at the design's own tolerance (the lowest point where
+    a probe passed bounds the aim until a run there fails).
     ``slope`` > 0: the b to use before two runs measure it (else DEFAULT_SLOPE). The start changes
     the number of runs, never the answer.
 
@@ -741,8 +747,9 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
     inactive (1: the floor c0 / 4^7, or in the quasi-static regime :data:`QS_DAMPING_FLOOR` of
     the flap's critical damping, already passes: no damping is needed), b, the
     right-hand-side evaluations and steps of all the runs, and the threshold between the grid
-    points (where the power law through the chosen run's depth reaches the limit). On return the buffers hold the run at
-    the chosen C_c (it is kept when a failing run comes after it).
+    points (where the power law through the chosen run's depth reaches the limit). On return
+    the buffers hold the run at the chosen C_c (it is kept when a failing run or a probe comes
+    after it).
     Returns the status of the chosen run, or NO_DAMPING."""
     tol = p[m.P_PENTOL]
     band = p[m.P_BAND]
@@ -790,11 +797,15 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
     k_next = int(math.ceil(x))
     expect_fail = warm
     # cold: the first run only aims (see PROBE_RTOL), unless the tolerance is that loose already
-    probe = not warm and int(q[Q.STEPPER]) != QUASI_STATIC and q[Q.RTOL] < PROBE_RTOL
+    # (not on a coarse grid, where a run is rarely more than a few grid points from the answer)
+    probing = (int(q[Q.STEPPER]) != QUASI_STATIC and q[Q.RTOL] < PROBE_RTOL
+               and PROBE_MIN_STEPS * lr <= PROBE_JUMP)
+    probe = probing and not warm
     probes = 0
+    probe_pass = big  # the lowest grid index where a probe passed: an upper bound to aim by, not an answer
+    last_probe = False  # the last run was a probe (its run, not the chosen one, is in the buffers)
     q_probe = q.copy()
-    if int(q[Q.STEPPER]) != QUASI_STATIC:
-        q_probe[Q.RTOL] = max(q[Q.RTOL], PROBE_RTOL)
+    q_probe[Q.RTOL] = PROBE_RTOL
     q_probe[Q.STEADY_TOL] = max(q[Q.STEADY_TOL], PROBE_STEADY_TOL)
     for _ in range(200):
         k = max(k_next, k_floor)
@@ -816,6 +827,7 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
         res[Rule.NFEV] += info[Info.NFEV]
         res[Rule.NSTEPS] += info[Info.NSTEPS]
         res[Rule.WORK] += info[Info.NSTEPS] + info[Info.N_EVENTS]
+        last_probe = is_probe
         if is_probe and st != _OK and st != _NOT_PERIODIC and st != _PENETRATED and st != _BUDGET:
             k_next = k  # the probe itself failed: the same point at the design's own tolerance
             continue
@@ -823,10 +835,15 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
             res[Rule.CC] = c
             res[Rule.SOLVES] = solves
             return st  # the integration itself failed
-        if not is_probe:  # a probe aims (below) but shows nothing: neither bracket nor candidate
+        if is_probe:  # a probe aims (below) but shows nothing: neither bracket nor candidate
+            if 0.0 < depth <= target_depth:
+                probe_pass = min(probe_pass, k)
+        else:
             last_k = k
             if depth != depth or depth > target_depth:  # NaN: stopped at its first penetration
                 kl = max(kl, k)
+                if k >= probe_pass:
+                    probe_pass = big  # a probe's pass that its own run does not confirm: forgotten
             else:
                 if k < kh:
                     kh = k
@@ -871,15 +888,21 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
                 aims += 1
             else:
                 aims = 0
-        k_next, expect_fail = _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, kh, k_floor, lr, c0,
-                                   c_wall, big)
+        k_next, expect_fail = _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, min(kh, probe_pass),
+                                   k_floor, lr, c0, c_wall, big)
         # an aim far from this run (by a power law not yet measured near the threshold) is unlikely
-        # to hit the answer or its neighbour: the run there is a probe too
-        if (q_probe[Q.RTOL] > q[Q.RTOL] and not flat_seen and probes < MAX_PROBES
+        # to hit the answer or its neighbour: the run there is a probe too (not inside a bracket,
+        # nor a move of a few grid points on a coarse grid)
+        if (probing and not flat_seen and probes < MAX_PROBES
+                and not (kl > -big and kh < big) and abs(k_next - k) >= PROBE_MIN_STEPS
                 and abs(k_next - k) * lr > PROBE_JUMP):
             probe = True
             expect_fail = False
-        if k_next > k_ceiling:
+        if k_next > k_ceiling and is_probe:
+            k_next = k  # a probe does not decide that no damping suffices: its point again, in earnest
+            probe = False
+            expect_fail = False
+        elif k_next > k_ceiling:
             res[Rule.CC] = c0 * math.exp(k_next * lr)
             res[Rule.SOLVES] = solves
             return _NO_DAMPING
@@ -887,7 +910,7 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
         res[Rule.CC] = c0 * math.exp(last_k * lr)
         res[Rule.SOLVES] = solves
         return _NO_DAMPING
-    if last_k != kh:  # a failing run came last: put the chosen run back into the buffers
+    if last_k != kh or last_probe:  # a failing run (or a probe) came last: the chosen run back into the buffers
         # (element loops: a slice assignment compiles numba's shape-mismatch error formatting)
         _put_back(ev.reshape(ev.size), sv_ev.reshape(sv_ev.size))
         _put_back(rng.reshape(rng.size), sv_rng.reshape(sv_rng.size))
