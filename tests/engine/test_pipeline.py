@@ -100,16 +100,22 @@ def test_contact_rule_result_equals_the_fixed_march_at_that_damping(prototype):
         assert fixed.scalars[k] == pytest.approx(v, rel=1e-12, abs=1e-300), k
 
 
+def _batch(designs, threads=1, nblock=1):
+    """(scalars, stats) of the compiled batch over ``designs``, warm-started along the list."""
+    P = np.array([pl.parameters(x) for x in designs])
+    Q = np.array([pl.settings(x) for x in designs])
+    sc = np.full((len(designs), N_SC), np.nan)
+    st = np.zeros((len(designs), pl.N_STATS))
+    pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, adv=_loop.handle(), threads=threads, nblock=nblock)
+    return sc, st
+
+
 def test_sweep_warm_start_needs_few_solves(prototype):
     """Over a frequency sweep each design starts from its neighbour's threshold: on average at most
     three runs per design (counts, not seconds)."""
     fs = np.linspace(2.0, 7.0, 41)
     designs = [prototype.with_changes({"drive.frequency": float(f)}) for f in fs]
-    P = np.array([pl.parameters(x) for x in designs])
-    Q = np.array([pl.settings(x) for x in designs])
-    sc = np.full((len(fs), N_SC), np.nan)
-    st = np.zeros((len(fs), pl.N_STATS))
-    pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, adv=_loop.handle(), threads=1, nblock=1)
+    sc, st = _batch(designs)
     assert np.all(st[:, pl.Stats.STATUS] == Status.OK)
     assert st[:, pl.Stats.CC_SOLVES].mean() <= 3.0
     # the answer is a point of the design's own grid: warm-started, cold, or by the reference
@@ -128,12 +134,7 @@ def test_dense_sweep_settles_each_warm_design_in_two_runs(prototype):
     quarter of them. Counts, not seconds."""
     for path, values in (("drive.frequency", np.linspace(2.0, 7.0, 200)),
                          ("rotor.closest_distance", np.linspace(0.0025, 0.0045, 50))):
-        designs = [prototype.with_changes({path: float(v)}) for v in values]
-        P = np.array([pl.parameters(x) for x in designs])
-        Q = np.array([pl.settings(x) for x in designs])
-        sc = np.full((len(values), N_SC), np.nan)
-        st = np.zeros((len(values), pl.N_STATS))
-        pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, adv=_loop.handle(), threads=1, nblock=1)
+        sc, st = _batch([prototype.with_changes({path: float(v)}) for v in values])
         assert np.all(st[:, pl.Stats.STATUS] == Status.OK)
         warm = st[3:, pl.Stats.CC_SOLVES]
         assert warm.min() == 2 and warm.max() <= 3, (path, warm)
@@ -145,14 +146,7 @@ def test_batch_threads_share_the_blocks_exactly(prototype):
     computation whatever the thread count (the blocks, hence the warm starts, are the same), so
     two threads give one thread's numbers bit for bit."""
     designs = [prototype.with_changes({"drive.frequency": float(f)}) for f in np.linspace(2.5, 6.5, 11)]
-    P = np.array([pl.parameters(x) for x in designs])
-    Q = np.array([pl.settings(x) for x in designs])
-    out = {}
-    for threads in (1, 2, 3):
-        sc = np.full((len(designs), N_SC), np.nan)
-        st = np.zeros((len(designs), pl.N_STATS))
-        pl.solve_batch(P, Q, pl.EVENT_ROWS, sc, st, True, adv=_loop.handle(), threads=threads, nblock=5)
-        out[threads] = (sc, st)
+    out = {threads: _batch(designs, threads, nblock=5) for threads in (1, 2, 3)}
     assert np.all(out[1][1][:, pl.Stats.STATUS] == Status.OK)
     assert np.all(np.isfinite(out[1][0][:, SC.thrust_per_flap_N]))  # every row solved
     for threads in (2, 3):
