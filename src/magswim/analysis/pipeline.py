@@ -675,10 +675,10 @@ def _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, kh, k_floor, lr
 
 
 #: a warm start's first run is at the grid point below ceil(x + WARM_BIAS), x the grid position of
-#: the guess (the threshold extrapolated from the neighbours, :func:`solve_block`). Two runs then
-#: settle the answer (a fail just below it, a pass at it, in either order) when the guess is within
-#: -WARM_BIAS..1 - WARM_BIAS grid steps of the threshold (measured over sweeps: docs/performance.md).
-#: Only the number of runs depends on it.
+#: the guess (the threshold extrapolated from the neighbours, :func:`solve_block`). When the guess
+#: is within -WARM_BIAS..1 - WARM_BIAS grid steps of the threshold, that run is at the answer or
+#: just below it, and two runs (a fail just below, a pass at it, in either order) usually settle
+#: it (measured over sweeps: docs/performance.md). Only the number of runs depends on it.
 WARM_BIAS = 0.5
 
 #: a cold start's first run (far from the threshold, there only to aim the next by its depth) is
@@ -910,7 +910,7 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
         res[Rule.CC] = c0 * math.exp(last_k * lr)
         res[Rule.SOLVES] = solves
         return _NO_DAMPING
-    if last_k != kh or last_probe:  # a failing run (or a probe) came last: the chosen run back into the buffers
+    if last_k != kh or last_probe:  # a failing run or a probe came last: the chosen run back in the buffers
         # (element loops: a slice assignment compiles numba's shape-mismatch error formatting)
         _put_back(ev.reshape(ev.size), sv_ev.reshape(sv_ev.size))
         _put_back(rng.reshape(rng.size), sv_rng.reshape(sv_rng.size))
