@@ -682,12 +682,13 @@ def _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, kh, k_floor, lr
 WARM_BIAS = 0.5
 
 #: a cold start's first run (far from the threshold, there only to aim the next by its depth) is
-#: a probe at this looser tolerance when the design's own is tighter: half the steps at rtol 1e-8,
-#: its depth right to about 1e-3 (a tenth of a grid step at 1 %); it counts as a run but brackets
-#: nothing, so the answer is still a pass at its own tolerance beside a fail one step below.
-PROBE_RTOL = 1e-6
-#: ... and steady to this (the depth to about 1e-4 of itself; a tighter steady test at the probe's
-#: tolerance can take many more periods)
+#: a probe at this looser tolerance when the design's own is tighter: about a quarter of the work
+#: of a run at rtol 1e-8, its depth right to about 2e-3 of itself (a fifth of a grid step at 1 %;
+#: both measured over the prototype at 2-7 Hz: docs/performance.md); it counts as a run but
+#: brackets nothing, so the answer is still a pass at its own tolerance beside a fail one below.
+PROBE_RTOL = 1e-5
+#: ... and steady to this (a tighter steady test at the probe's tolerance can take many more
+#: periods: at rtol 1e-6 and the default 1e-6, one probe took twice the work of a full run)
 PROBE_STEADY_TOL = 1e-4
 #: the next run is a probe too when the aim moves C_c by more than this in log (a factor 1.35): the
 #: power law's slope is then not yet measured near the threshold, and the aim may be far off
