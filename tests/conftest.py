@@ -28,6 +28,13 @@ def prototype():
 
 
 @pytest.fixture(scope="session")
+def over_budget(prototype):
+    """The prototype with the smallest work budget allowed (1,000 steps + events), at an rtol
+    (1e-10) whose solve needs about three times that: it ends with status 'budget'."""
+    return prototype.with_changes({"solver.max_steps": 1000, "solver.rtol": 1e-10})
+
+
+@pytest.fixture(scope="session")
 def prototype_result(prototype):
     """The prototype at 4 Hz with the reference engine and the paper's C_c rule."""
     return magswim.simulate(prototype.with_changes({"solver.engine": "reference", "solver.average_cycles": 2}))

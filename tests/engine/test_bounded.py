@@ -45,8 +45,8 @@ def test_budget_bounds_the_whole_contact_rule(prototype):
     assert r.solver["nsteps"] <= cap * 1.05
 
 
-def test_a_sweep_records_a_budget_point_and_goes_on(prototype):
-    ds = simulate_many([prototype, prototype.with_changes({"solver.max_steps": 1000, "solver.rtol": 1e-10}), prototype])
+def test_a_sweep_records_a_budget_point_and_goes_on(prototype, over_budget):
+    ds = simulate_many([prototype, over_budget, prototype])
     assert ds["status"].values.tolist() == ["ok", "budget", "ok"]
     assert math.isfinite(float(ds["thrust_per_flap_N"].values[2]))
 

@@ -7,7 +7,11 @@ after that module alone changed. magswim's cache folder is named by a hash of al
 
 from __future__ import annotations
 
+import json
+import os
 import shutil
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -48,8 +52,6 @@ def test_the_cache_folder_follows_the_environment(monkeypatch, tmp_path):
 
 
 def test_the_kernels_cache_in_that_folder():
-    import pytest
-
     from magswim.analysis import pipeline
 
     if _jit._DISABLED:
@@ -79,10 +81,6 @@ print("RESULT=" + json.dumps(out))
 
 
 def _probe(example: str, env: dict) -> dict:
-    import json
-    import subprocess
-    import sys
-
     proc = subprocess.run([sys.executable, "-c", PROBE, example], env=env, capture_output=True, text=True,
                           timeout=600)
     assert proc.returncode == 0, proc.stderr
@@ -95,8 +93,6 @@ def test_a_second_process_loads_every_entry_point_from_the_cache(example_path):
     """What simulate and simulate_many call is loaded from the disk cache by the next process, not
     compiled again (a kernel numba cannot cache, such as a prange loop calling another kernel,
     would be compiled anew by every process)."""
-    import os
-
     if _jit._DISABLED:
         pytest.skip("MAGSWIM_NO_JIT=1: plain Python, nothing is cached")
     env = dict(os.environ)
@@ -109,8 +105,6 @@ def test_a_second_process_loads_every_entry_point_from_the_cache(example_path):
 def test_a_cold_cache_compiles_the_loop_in_a_second_process(example_path, tmp_path):
     """With an empty cache and two CPUs, a second process compiles the integrator loop while the
     first compiles the pipeline: the first then loads the loop from the cache (a hit, no miss)."""
-    import os
-
     from magswim.engine._loop import _cpus
 
     if _jit._DISABLED:
@@ -126,8 +120,6 @@ def test_a_cold_cache_compiles_the_loop_in_a_second_process(example_path, tmp_pa
 def test_the_compile_helper_can_be_switched_off(monkeypatch):
     """MAGSWIM_COMPILE_HELPER=0 keeps every compile in this process; and an interpreter that is not
     Python (an application embedding one) never starts a helper."""
-    import sys
-
     from magswim.engine import _loop
 
     monkeypatch.setattr(_loop, "_cpus", lambda: 2)
@@ -168,10 +160,6 @@ def test_the_pipeline_takes_only_real_handles():
 def test_simulate_runs_with_numba_switched_off(example_path, switch):
     """NUMBA_DISABLE_JIT=1 (numba's own switch) and MAGSWIM_NO_JIT=1 (magswim's) run the whole
     pipeline, the engine's loop included, as plain Python."""
-    import os
-    import subprocess
-    import sys
-
     code = ("import sys, magswim; d = magswim.load_design(sys.argv[1]).with_changes({'drive.frequency': 6.0}); "
             "r = magswim.simulate(d); print('THRUST', r.thrust_per_flap_N, r.status)")
     env = dict(os.environ, **{switch: "1"})
@@ -187,10 +175,6 @@ def test_a_kernel_decorated_after_the_environment_changed_still_caches_in_magswi
     change of the environment, and its cache folder then goes back to $NUMBA_CACHE_DIR or to the
     __pycache__ beside the source, out of magswim's source-keyed folder. Every magswim decoration
     sets the folder again, so a module imported after such a change caches where it should."""
-    import os
-    import subprocess
-    import sys
-
     if _jit._DISABLED:
         pytest.skip("MAGSWIM_NO_JIT=1: plain Python, nothing is cached")
     code = (

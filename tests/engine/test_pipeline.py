@@ -31,21 +31,21 @@ def test_interpreted_pipeline_is_the_compiled_one(prototype):
     assert compiled.stat(pl.Stats.CC_SOLVES) == interp.stat(pl.Stats.CC_SOLVES) >= 2
 
 
+def _fails(design, c):
+    """The rule's definition at one C_c, without its search: a plain march from rest at C_c = c
+    goes through the wall or more than the tolerance below z0."""
+    s = pl.solve(design.with_changes({"contact.damping": c}), "fast", shoot=False)
+    return s.status == "penetrated" or s.scalars["max_penetration_m"] > design.derived.penetration_tolerance
+
+
 def _threshold(design, lo, hi, rel=1e-5):
     """The C_c at which the deepest penetration equals the tolerance, by plain bisection of
-    single fixed-C_c marches (the rule's definition, without its search)."""
-    p = pl.parameters(design)
-    tol = design.derived.penetration_tolerance
-
-    def fails(c):
-        s = pl.solve(design.with_changes({"contact.damping": c}), "fast", shoot=False)
-        return s.status == "penetrated" or s.scalars["max_penetration_m"] > tol
-
-    assert fails(lo) and not fails(hi)
+    single fixed-C_c marches (:func:`_fails`)."""
+    assert _fails(design, lo) and not _fails(design, hi)
     while hi / lo > 1 + rel:
         c = math.sqrt(lo * hi)
-        lo, hi = (c, hi) if fails(c) else (lo, c)
-    return hi, p
+        lo, hi = (c, hi) if _fails(design, c) else (lo, c)
+    return hi
 
 
 @pytest.mark.parametrize("f", [2.0, 4.0, 7.0])
@@ -57,7 +57,7 @@ def test_contact_rule_lands_within_its_precision_of_the_threshold(prototype, f):
     assert r.status == "ok"
     cc = r.contact_damping_Ns_per_m
     assert r.max_penetration_m <= d.derived.penetration_tolerance
-    c_star, _ = _threshold(d, cc / 3, cc * 1.001)
+    c_star = _threshold(d, cc / 3, cc * 1.001)
     prec = d.contact.damping_precision
     assert c_star * (1 - 1e-5) <= cc <= c_star * (1 + prec), (cc, c_star)
     assert r.solver["contact_rule_solves"] <= 8
@@ -81,14 +81,8 @@ def test_the_rules_answer_passes_and_the_grid_point_below_fails(prototype, chang
     r = pl.solve(d, "fast")
     assert r.status == "ok" and r.stat(pl.Stats.CC_INACTIVE) == 0.0
     cc = r.scalars["contact_damping_Ns_per_m"]
-    tol = d.derived.penetration_tolerance
-
-    def fails(c):
-        s = pl.solve(d.with_changes({"contact.damping": c}), "fast", shoot=False)
-        return s.status == "penetrated" or s.scalars["max_penetration_m"] > tol
-
-    assert not fails(cc)
-    assert fails(cc / (1 + d.contact.damping_precision))
+    assert not _fails(d, cc)
+    assert _fails(d, cc / (1 + d.contact.damping_precision))
 
 
 def test_contact_rule_result_equals_the_fixed_march_at_that_damping(prototype):

@@ -45,13 +45,13 @@ def test_swim_json_is_strict_json_with_null_for_missing_numbers(example_path):
     assert any("NOT ENERGETICALLY CONSISTENT" in w for w in d["warnings"])
 
 
-def test_swim_json_after_a_failed_solve_is_strict_json(example_path):
+def test_swim_json_after_a_failed_solve_is_strict_json(over_budget):
     """Every number of a failed solve is NaN in SwimResult; the CLI's JSON writes null."""
     from magswim.cli_robot import _clean
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = swim(magswim.load_design(example_path).with_changes({"solver.max_steps": 1000, "solver.rtol": 1e-10}), frequency=4.0)
+        r = swim(over_budget, frequency=4.0)
     assert r.status != "ok"
     d = _strict(json.dumps(_clean(r.to_dict()), allow_nan=False))
     assert d["speed_m_per_s"] is None and d["endurance_s"] is None and d["status"] == r.status
@@ -134,11 +134,10 @@ def test_swim_many_is_a_dataset_over_design(prototype):
     assert ds["commanded_frequency_Hz"].values.tolist() == [2.0, 4.0]
 
 
-def test_a_failed_solve_is_a_status_not_a_crash(prototype):
-    bad = prototype.with_changes({"solver.max_steps": 1000, "solver.rtol": 1e-10})
+def test_a_failed_solve_is_a_status_not_a_crash(over_budget):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        r = swim(bad, frequency=4.0)
+        r = swim(over_budget, frequency=4.0)
     assert r.status != "ok" and math.isnan(r.speed_m_per_s) and any("status" in w for w in r.warnings)
 
 

@@ -693,8 +693,9 @@ PROBE_STEADY_TOL = 1e-4
 #: the next run is a probe too when the aim moves C_c by more than this in log (a factor 1.35): the
 #: power law's slope is then not yet measured near the threshold, and the aim may be far off
 PROBE_JUMP = 0.3
-#: ... and moves by at least this many grid points (on a coarse grid, a probe at the point beside a
-#: probe only bounces between the two)
+#: no probes on a grid where PROBE_JUMP spans fewer grid points than this (on a coarse grid the
+#: first run is rarely more than a few points from the answer, and a probe beside a probe only
+#: bounces between the two)
 PROBE_MIN_STEPS = 4
 #: at most this many probes in one search
 MAX_PROBES = 8
@@ -736,9 +737,9 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
     estimate F_a tau_m / D* (F_a the mean attraction on the resting flap: the damping that lets it
     creep in by D* in one flapping period), or at c0 when nothing attracts it; it is a *probe*,
     a run at the looser PROBE_RTOL and PROBE_STEADY_TOL whose depth only aims the next run, and
-    so is any run outside a bracket aimed more than PROBE_JUMP (in log C_c) and PROBE_MIN_STEPS
-    grid points from the one before (no probes on a grid coarser than that, at an rtol already
-    that loose, or quasi-static). A probe counts as a run but never brackets: the answer, the run
+    so is any run outside a bracket aimed more than PROBE_JUMP (in log C_c) from the one before
+    (no probes on a grid where PROBE_JUMP spans fewer than PROBE_MIN_STEPS points, at an rtol
+    already that loose, or quasi-static). A probe counts as a run but never brackets: the answer, the run
     kept and NO_DAMPING come only from runs at the design's own tolerance (the lowest point where
     a probe passed bounds the aim until a run there fails).
     ``slope`` > 0: the b to use before two runs measure it (else DEFAULT_SLOPE). The start changes
@@ -892,10 +893,9 @@ def contact_rule(p, q, ev, y, info, ring_s, ring_y, rng, guess, slope, res, adv)
         k_next, expect_fail = _aim(k, depth, target_depth, b, flat, flat_seen, x_pass, kl, min(kh, probe_pass),
                                    k_floor, lr, c0, c_wall, big)
         # an aim far from this run (by a power law not yet measured near the threshold) is unlikely
-        # to hit the answer or its neighbour: the run there is a probe too (not inside a bracket,
-        # nor a move of a few grid points on a coarse grid)
-        if (probing and not flat_seen and probes < MAX_PROBES
-                and not (kl > -big and kh < big) and abs(k_next - k) >= PROBE_MIN_STEPS
+        # to hit the answer or its neighbour: the run there is a probe too (not inside a bracket;
+        # ``probing`` holds only on grids where PROBE_JUMP spans more than PROBE_MIN_STEPS points)
+        if (probing and not flat_seen and probes < MAX_PROBES and not (kl > -big and kh < big)
                 and abs(k_next - k) * lr > PROBE_JUMP):
             probe = True
             expect_fail = False

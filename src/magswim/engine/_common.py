@@ -7,7 +7,7 @@ from enum import IntEnum
 import numpy as np
 
 from ..physics import model as m
-from ..physics._jit import njit
+from ..physics._jit import kernel
 
 EPS = float(np.finfo(float).eps)
 
@@ -22,7 +22,7 @@ class Count(IntEnum):
 N_COUNT = len(Count)
 
 
-@njit()
+@kernel
 def clip_step(t, h_abs, t1):
     """(t_new, h) of a step of size h_abs from t that must not pass t1."""
     t_new = t + h_abs
@@ -40,7 +40,7 @@ N_BRENT = 11
 BRENT_MAXITER = 100
 
 
-@njit()
+@kernel
 def brent_start(s, xa, xb, fa, fb, xtol, rtol):
     """Start a search on [xa, xb] with f(xa) = fa, f(xb) = fb. Returns (done, x): done with the
     root x when an end is a root or the signs agree (x = xb), else the next point to evaluate
@@ -65,14 +65,14 @@ def brent_start(s, xa, xb, fa, fb, xtol, rtol):
     return _brent_iterate(s)
 
 
-@njit()
+@kernel
 def brent_next(s, fx):
     """Continue with f at the point last asked for. Returns (done, x) as :func:`brent_start`."""
     s[B_FCUR] = fx
     return _brent_iterate(s)
 
 
-@njit()
+@kernel
 def _brent_iterate(s):
     xpre, xcur, xblk = s[B_XPRE], s[B_XCUR], s[B_XBLK]
     fpre, fcur, fblk = s[B_FPRE], s[B_FCUR], s[B_FBLK]
@@ -123,7 +123,7 @@ def _brent_iterate(s):
     return False, xcur
 
 
-@njit()
+@kernel
 def state_scales(p):
     """Absolute-tolerance scales of the state components (atol_i = rtol * scale_i)."""
     z0 = p[m.P_Z0]

@@ -17,7 +17,7 @@ import math
 import numpy as np
 
 from ..physics import model as m
-from ..physics._jit import njit
+from ..physics._jit import kernel
 
 SAFETY = 0.9
 MIN_FACTOR = 0.2
@@ -53,7 +53,7 @@ def tableau():
     return _C.copy(), _A.copy(), _B.copy(), _E.copy(), _P.copy()
 
 
-@njit()
+@kernel
 def initial_step(t0, y0, t_bound, f0, rtol, atol, p, contact, h, work, f1):
     """scipy.integrate._ivp.common.select_initial_step (order 4, max_step = inf)."""
     n = y0.shape[0]
@@ -88,7 +88,7 @@ def initial_step(t0, y0, t_bound, f0, rtol, atol, p, contact, h, work, f1):
     return min(100 * h0, h1, interval)
 
 
-@njit()
+@kernel
 def dense(tt, t_old, hh, y_old, Q, ncomp, out):
     """scipy's RkDenseOutput: y_old + h Q (x, x^2, x^3, x^4), x = (t - t_old)/h, first ncomp components."""
     x = (tt - t_old) / hh
@@ -99,7 +99,7 @@ def dense(tt, t_old, hh, y_old, Q, ncomp, out):
         out[i] = y_old[i] + hh * (Q[i, 0] * x + Q[i, 1] * x2 + Q[i, 2] * x3 + Q[i, 3] * x4)
 
 
-@njit()
+@kernel
 def rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol):
     """One Dormand-Prince step of size hh from (t, y) with f = rhs(t, y) (scipy's rk_step):
     fills K (7, n) and y_new, f_new; returns scipy's error norm with atol + rtol max(|y|, |y_new|)."""
@@ -131,7 +131,7 @@ def rk_step(t, y, f, hh, p, contact, h, K, y_new, f_new, work, rtol, atol):
         s2 += q * q
     return math.sqrt(s2 / n)
 
-@njit()
+@kernel
 def fixed_steps(p, y0, contact, h, t0, t1, nsteps):
     """Integrate with nsteps equal Dormand-Prince steps in a fixed mode, no events (for the
     order-of-convergence test). Returns the state at t1."""
@@ -153,7 +153,7 @@ def fixed_steps(p, y0, contact, h, t0, t1, nsteps):
     return y
 
 
-@njit()
+@kernel
 def dense_eval(p, y0, contact, h, t0, hh, x):
     """Take one step of size hh from (t0, y0) and evaluate the dense output at t0 + x hh."""
     n = y0.shape[0]
@@ -171,7 +171,7 @@ def dense_eval(p, y0, contact, h, t0, hh, x):
     return out
 
 
-@njit()
+@kernel
 def make_q(K, Q, n):
     """Dense-output coefficients of a step: scipy's K P."""
     for i in range(n):
@@ -182,7 +182,7 @@ def make_q(K, Q, n):
             Q[i, c] = acc
 
 
-@njit()
+@kernel
 def control(err, h_abs, rejected):
     """scipy's RK45 step-size control after a step of size h_abs with error norm ``err``:
     (accepted, the next step size). Scalars only: the loop calls :func:`rk_step` itself, so that

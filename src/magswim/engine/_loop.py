@@ -44,7 +44,7 @@ import numpy as np
 from numba import types as nt
 
 from ..physics import model as m
-from ..physics._jit import JIT_ENABLED, needs_compile, njit
+from ..physics._jit import JIT_ENABLED, inline_kernel, kernel, needs_compile
 from . import _dopri5, _radau
 from ._common import EPS, N_BRENT, N_COUNT, Count, brent_next, brent_start, clip_step
 from .status import Status
@@ -99,7 +99,7 @@ class Rec(IntEnum):
 N_REC = len(Rec)
 
 
-@njit()
+@kernel
 def _event_at(kind, tt, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
     """Event function on the dense output of the step: scipy's quartic (Dormand-Prince steps) or,
     with ``herm``, the quintic Hermite of a Radau step (:func:`_radau.hermite`)."""
@@ -110,7 +110,7 @@ def _event_at(kind, tt, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new):
     return m.event_value(kind, tt, buf, p)
 
 
-@njit()
+@kernel
 def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new, f_new, fa_start):
     """The root of event ``kind`` on the step's dense output in [xa, xb]: scipy's brentq
     (xtol = rtol = 4 eps, as ``solve_ivp``), :func:`._common.brent_start`. ``fa_start`` (not
@@ -127,7 +127,7 @@ def _brentq_event(kind, xa, xb, t_old, hh, y_old, Q, p, buf, herm, f_old, y_new,
     return x
 
 
-@njit()
+@kernel
 def _same_function(kind, ended):
     """True when event ``kind`` watches the function whose zero ``ended`` the previous segment:
     the torque sign, or z' (contact on/off at z' = 0 in the band, and the recorded extrema)."""
@@ -138,7 +138,7 @@ def _same_function(kind, ended):
     return False
 
 
-@njit()
+@kernel
 def _record_event(ev, n_ev, t, kind, z, zd):
     if n_ev < ev.shape[0]:
         ev[n_ev, 0] = t
@@ -148,7 +148,7 @@ def _record_event(ev, n_ev, t, kind, z, zd):
     return n_ev + 1
 
 
-@njit(inline="always")
+@inline_kernel
 def _sort_by(n, keys, idx):
     """Sort keys[:n] in place, carrying idx[:n] along (a stable insertion sort: few entries)."""
     for a in range(1, n):
@@ -163,7 +163,7 @@ def _sort_by(n, keys, idx):
         idx[b + 1] = e
 
 
-@njit(inline="always")
+@inline_kernel
 def _step_events(na, act, roots, kinds, terms, g, guarded, t_old, t, hh, y_old, Q, p, buf, herm, f_old, y, f, ev, n_ev,
                  n):
     """The ``na`` events whose functions changed sign over the step [t_old, t] (indices in ``act``):
@@ -188,7 +188,7 @@ def _step_events(na, act, roots, kinds, terms, g, guarded, t_old, t, hh, y_old, 
     return n_ev, -1, t, zmin, zmax
 
 
-@njit()
+@kernel
 def advance(p, y_in, contact, h, t0, t1, rtol, atol, sample_t, stop_on_penetration, ev, samples, y_out, rec, stepper):
     """Integrate from t0 to t1 [s] starting in mode (contact, h), restarting at every terminal
     event in the new mode; ``stepper`` is a value of :data:`STEPPERS` (see the module's

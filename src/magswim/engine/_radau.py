@@ -29,7 +29,7 @@ from enum import IntEnum
 import numpy as np
 
 from ..physics import model as m
-from ..physics._jit import njit
+from ..physics._jit import inline_kernel, kernel
 from ._common import Count, clip_step
 
 S6 = 6.0**0.5
@@ -62,7 +62,7 @@ def tableau():
     return C.copy(), A, A[-1].copy()
 
 
-@njit()
+@kernel
 def jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw):
     """J[2, 2] = d(z', z'')/d(z, z') at (t, y) by forward differences of ``model.rhs`` (2 evaluations)."""
     for i in range(NS):
@@ -78,13 +78,13 @@ def jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw):
         work[j] = y[j]
 
 
-@njit()
+@kernel
 def _solve2(a00, a01, a10, a11, b0, b1):
     det = a00 * a11 - a01 * a10
     return (a11 * b0 - a01 * b1) / det, (a00 * b1 - a10 * b0) / det
 
 
-@njit()
+@kernel
 def collocation(t, y, hh, p, contact, h, J, Z, F, W, scale, tol, work):
     """Solve the collocation system for the stage increments Z[3, n] (initial guess in Z) by
     scipy's simplified Newton iteration. Returns (converged, iterations, rate)."""
@@ -165,7 +165,7 @@ def collocation(t, y, hh, p, contact, h, J, Z, F, W, scale, tol, work):
     return converged, k_done, rate
 
 
-@njit()
+@kernel
 def error_vector(f, Z, hh, J, err):
     """scipy's Radau error estimate (mu_real/h I - J)^-1 (f + Z^T E / h); J enters the (z, z')
     block only (the integrals' rows are left out, see the module notes)."""
@@ -179,7 +179,7 @@ def error_vector(f, Z, hh, J, err):
         err[i] = err[i] / mr
 
 
-@njit()
+@kernel
 def error_refined(t, y, Z, hh, J, err, p, contact, h, work, fw):
     """scipy's second error estimate after a rejection: (mu_real/h I - J)^-1 (f(t, y + err) + Z^T E / h)."""
     for i in range(NS):
@@ -188,7 +188,7 @@ def error_refined(t, y, Z, hh, J, err, p, contact, h, work, fw):
     error_vector(fw, Z, hh, J, err)
 
 
-@njit()
+@kernel
 def norm_scaled(err, y, y_new, rtol, atol):
     s = 0.0
     for i in range(NS):
@@ -198,7 +198,7 @@ def norm_scaled(err, y, y_new, rtol, atol):
     return math.sqrt(s / NS)
 
 
-@njit()
+@kernel
 def predict_factor(h_abs, h_abs_old, err, err_old):
     """scipy's (Hairer-Wanner/Gustafsson) predictive step-size factor; *_old < 0 means none."""
     if err_old < 0.0 or h_abs_old < 0.0 or err == 0.0:
@@ -210,7 +210,7 @@ def predict_factor(h_abs, h_abs_old, err, err_old):
     return min(1.0, mult) * err ** -0.25
 
 
-@njit()
+@kernel
 def extrapolate(t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
     """Initial stage guess: the previous step's collocation cubic at t + C h, minus y (scipy)."""
     for s in range(3):
@@ -224,7 +224,7 @@ def extrapolate(t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
             Z0[s, i] = y_prev_old[i] + q0 * x + q1 * x2 + q2 * x3 - y[i]
 
 
-@njit()
+@kernel
 def start_guess(have_prev, t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
     """Newton's start: :func:`extrapolate` from the previous Radau step if there is one, else zero."""
     if have_prev:
@@ -235,7 +235,7 @@ def start_guess(have_prev, t, hh, t_prev, h_prev, y_prev_old, Z_prev, y, Z0):
                 Z0[s, i] = 0.0
 
 
-@njit()
+@kernel
 def attempt(t, y, f, hh, p, contact, h, J, have_prev, t_prev, h_prev, y_prev_old, Z_prev, Z, F, W, scale, work, err_v,
             y_new, rtol, atol, newton_tol):
     """One try of a step hh from (t, y), f = rhs(t, y), with the current Jacobian J: Newton's start
@@ -253,7 +253,7 @@ def attempt(t, y, f, hh, p, contact, h, J, have_prev, t_prev, h_prev, y_prev_old
     return True, n_iter, rate, norm_scaled(err_v, y, y_new, rtol, atol)
 
 
-@njit()
+@kernel
 def hermite(tt, t_old, hh, y_old, f_old, y_new, f_new, out):
     """(z, z') at tt from the quintic Hermite interpolant of z with z, z' = f[0], z'' = f[1] at
     both step ends (order 6 in z, 5 in z')."""
@@ -280,7 +280,7 @@ def hermite(tt, t_old, hh, y_old, f_old, y_new, f_new, out):
     out[1] = (d0 * za + d3 * zb) / hh + d1 * va + hh * d2 * aa + d4 * vb + hh * d5 * ab
 
 
-@njit()
+@kernel
 def fixed_steps(p, y0, contact, h, t0, t1, nsteps):
     """nsteps equal Radau IIA steps in a fixed mode, Newton to round-off (order test). Returns y(t1)."""
     y = y0.copy()
@@ -327,7 +327,7 @@ class RS(IntEnum):
 N_RS = len(RS)
 
 
-@njit()
+@kernel
 def workspace():
     """(J, Z, Z_prev, F, W, err, scale, fw, y_prev_old, rs): the arrays a Radau segment works in
     (passed to the kernels one by one: unpacking a tuple of arrays in every step costs reference
@@ -337,7 +337,7 @@ def workspace():
             np.empty(NS), np.empty(NS), np.empty(NS), np.empty(NS), rs)
 
 
-@njit(inline="always")
+@inline_kernel
 def start_segment(rs):
     """Forget the previous steps (a new segment, or the switch from Dormand-Prince)."""
     rs[RS.HAVE_PREV] = 0.0
@@ -348,13 +348,13 @@ def start_segment(rs):
     rs[RS.H_PREV] = 1.0
 
 
-@njit(inline="always")
+@inline_kernel
 def _try(t, y, f, hh, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, work, rtol, atol, newton_tol):
     return attempt(t, y, f, hh, p, contact, h, J, rs[RS.HAVE_PREV] != 0.0, rs[RS.T_PREV], rs[RS.H_PREV], yp_old, Zp,
                    Z, F, W, sc_v, work, err_v, y_new, rtol, atol, newton_tol)
 
 
-@njit(inline="always")
+@inline_kernel
 def step(t, y, f, h_abs, t1, min_step, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, f_new, work, rtol, atol, newton_tol,
          cnt):
     """One accepted Radau IIA step from (t, y), f = rhs(t, y), trying h_abs first, with scipy's
@@ -407,7 +407,7 @@ def step(t, y, f, h_abs, t1, min_step, p, contact, h, J, Z, Zp, F, W, err_v, sc_
     return True, t_new, hh, h_abs * fac, recompute_jac
 
 
-@njit(inline="always")
+@inline_kernel
 def restep(t, y, f, t_e, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, y_new, f_new, work, rtol, atol, newton_tol, cnt):
     """Take the step again from (t, y) to end at t_e (an event located inside it).
     Returns True when the shorter step converged and passed the error test."""
@@ -422,7 +422,7 @@ def restep(t, y, f, t_e, p, contact, h, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old,
     return False
 
 
-@njit(inline="always")
+@inline_kernel
 def accept(t, hh, y, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, t_new, y_new, f_new, p, contact, h, atol, rtol, recompute_jac, work,
            cnt):
     """Book-keeping after an accepted step from (t, y): keep its stages for the next Newton start,
@@ -442,7 +442,7 @@ def accept(t, hh, y, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, t_new, y_new, 
         rs[RS.JAC_CURRENT] = 0.0
 
 
-@njit(inline="always")
+@inline_kernel
 def begin(t, y, f, p, contact, h, atol, rtol, J, Z, Zp, F, W, err_v, sc_v, fw, yp_old, rs, work, cnt):
     """Switch to Radau inside a segment: a Jacobian at the current point."""
     jacobian(t, y, f, p, contact, h, atol, rtol, J, work, fw)
