@@ -10,7 +10,12 @@ compiles it; the two are measured in alternation, ``--rounds`` times each, and t
 is kept, of the wall time and of the CPU time (``time.process_time``: it moves less on a shared
 machine). Both use only the public API that the earlier commit already had: ``load_design``,
 ``with_changes``, ``simulate`` and ``simulate_many`` on the bundled prototype, a 2..7 Hz sweep
-with C_c by the paper's rule, then the same sweep at the C_c each design got.
+with C_c by the paper's rule, then the same sweep at the C_c each design got. Two more rows use
+each side's internal API (its layout is recognised: this checkout's ``pipeline.solve_batch``, or
+44f02fc's ``engine._periodic.solve_batch``): the compiled batch call alone, without the Python
+around it, which bounds what ``simulate_many`` can reach by cutting Python; and the CPU time
+of the first call (the compile, with any helper process it waited for), which bounds its wall
+time on this many cores.
 
 The default ref, 44f02fc, is the code issue 9 measured its "now" column on (193 designs/s with
 the rule, 1,078 at a fixed C_c, 12 ms and 4.4 ms for one design), so the issue's targets are
@@ -30,7 +35,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 CHILD = r"""
-import json, sys, time
+import json, os, resource, sys, time
 import numpy as np
 import magswim
 from magswim.batch import simulate_many
@@ -40,6 +45,40 @@ base = magswim.load_design(example)
 d4 = base.with_changes({"drive.frequency": 4.0})
 magswim.simulate(d4)
 first = time.perf_counter() - t
+# the CPU time of that first call: this process's threads and any process it waited for (a compile helper)
+first_cpu = time.process_time() + sum(getattr(resource.getrusage(resource.RUSAGE_CHILDREN), k) for k in ("ru_utime", "ru_stime"))
+
+
+def core(designs, threads):
+    # the compiled batch call alone, without the Python around it (packing, statuses, the
+    # Dataset): what simulate_many could reach with that Python free. Internal API, so by layout:
+    # this checkout's pipeline.solve_batch, or 44f02fc's engine._periodic.solve_batch
+    try:
+        from magswim.analysis import pipeline as pl
+    except ImportError:
+        pl = None
+    if pl is not None and hasattr(pl, "solve_batch"):
+        from magswim.analysis.outputs import N_SC
+        from magswim.engine import get_engine
+        rows = [(pl.parameters(x), pl.settings(x)) for x in designs]
+        P = np.zeros((len(rows), max(r[0].shape[0] for r in rows)))
+        for k, (p, _q) in enumerate(rows):
+            P[k, :p.shape[0]] = p
+        Q = np.array([q for _p, q in rows])
+        SC, ST = np.full((len(rows), N_SC), np.nan), np.zeros((len(rows), pl.N_STATS))
+        adv = get_engine("fast").handle(None)
+        return lambda: pl.solve_batch(P, Q, pl.EVENT_ROWS, SC, ST, True, adv=adv, threads=threads)
+    from magswim.engine import _periodic
+    from magswim.engine.fast import design_rows
+    rows = [design_rows(x) for x in designs]
+    P = np.zeros((len(rows), max(r[0].shape[0] for r in rows)))
+    for k, (p, _q) in enumerate(rows):
+        P[k, :p.shape[0]] = p
+    Q = np.array([q for _p, q in rows])
+    SC, ST = np.empty((len(rows), _periodic.N_SC)), np.zeros((len(rows), 8))
+    if threads == 1:
+        return lambda: _periodic.solve_batch_serial(P, Q, 16384, SC, ST)
+    return lambda: _periodic.solve_batch(P, Q, 16384, SC, ST)
 freqs = np.linspace(2.0, 7.0, n)
 auto = [base.with_changes({"drive.frequency": float(f), "contact.damping": "auto"}) for f in freqs]
 simulate_many(auto[:4])
@@ -59,7 +98,16 @@ cc4 = float(magswim.simulate(d4).scalars["contact_damping_Ns_per_m"])
 d4f = d4.with_changes({"contact.damping": cc4})
 ts, _ = best(lambda: magswim.simulate(d4), "simulate_cpu_ms")
 tsf, _ = best(lambda: magswim.simulate(d4f), "simulate_fixed_cpu_ms")
-print(json.dumps({"auto": n / ta, "fixed": n / tf, "simulate_ms": ts * 1e3, "simulate_fixed_ms": tsf * 1e3,
+cores = os.cpu_count() or 1
+core_auto, core_fixed, core_fixed_1 = core(auto, cores), core(fixed, cores), core(fixed, 1)
+core_auto(); core_fixed(); core_fixed_1()
+tca, _ = best(core_auto, "core_auto_cpu")
+tcf, _ = best(core_fixed, "core_fixed_cpu")
+best(core_fixed_1, "core_fixed_1t_cpu")  # one thread, in CPU time: the integration's own cost
+best(lambda: simulate_many(fixed, n_workers=1), "fixed_1t_cpu")
+print(json.dumps({"auto": n / ta, "fixed": n / tf, "core_auto": n / tca, "core_fixed": n / tcf, "first_cpu_s": first_cpu,
+                  "core_fixed_1t_cpu_us": cpu["core_fixed_1t_cpu"] / n * 1e6, "fixed_1t_cpu_us": cpu["fixed_1t_cpu"] / n * 1e6,
+                  "simulate_ms": ts * 1e3, "simulate_fixed_ms": tsf * 1e3,
                   "auto_cpu_us": cpu["auto_cpu_us"] / n * 1e6, "fixed_cpu_us": cpu["fixed_cpu_us"] / n * 1e6,
                   "simulate_cpu_ms": cpu["simulate_cpu_ms"] * 1e3, "simulate_fixed_cpu_ms": cpu["simulate_fixed_cpu_ms"] * 1e3,
                   "first_s": first, "ok": int((ds["status"].values == "ok").sum()),
@@ -99,8 +147,9 @@ def main(argv=None) -> int:
                     print(f"  round {r + 1}, {side}: {got[side][-1]}", flush=True)
         finally:
             subprocess.run(["git", "-C", ROOT, "worktree", "remove", "--force", tree], capture_output=True)
-    lower = ("simulate_ms", "simulate_fixed_ms", "auto_cpu_us", "fixed_cpu_us", "simulate_cpu_ms", "simulate_fixed_cpu_ms")
-    best = {s: {k: (min if k in lower else max)(g[k] for g in v) for k in ("auto", "fixed") + lower}
+    lower = ("simulate_ms", "simulate_fixed_ms", "auto_cpu_us", "fixed_cpu_us", "simulate_cpu_ms", "simulate_fixed_cpu_ms",
+             "core_fixed_1t_cpu_us", "fixed_1t_cpu_us")
+    best = {s: {k: (min if k in lower else max)(g[k] for g in v) for k in ("auto", "fixed", "core_auto", "core_fixed") + lower}
             for s, v in got.items()}
     rows = [("simulate_many, C_c by the rule [designs/s]", "auto", True, 2000 / 193),
             ("simulate_many, C_c fixed [designs/s]", "fixed", True, 3000 / 1078),
@@ -121,9 +170,33 @@ def main(argv=None) -> int:
                        ("simulate(), C_c fixed [ms]", "simulate_fixed_cpu_ms")):
         a, b = best["ref"][key], best["this"][key]
         print(f"{label:<44} {a:>10.4g} {b:>10.4g} {a / b:>8.2f}x")
+    # The compiled batch call alone (no Python around it) bounds what simulate_many can reach by
+    # cutting Python: the fixed-C_c target's ratio of the earlier commit, set against it.
+    print(f"\n{'the compiled batch call alone [designs/s]':<44} {args.ref:>10} {'this':>10} {'speed-up':>9}")
+    for label, key in (("C_c by the rule", "core_auto"), ("C_c fixed", "core_fixed")):
+        a, b = best["ref"][key], best["this"][key]
+        print(f"{label:<44} {a:>10.4g} {b:>10.4g} {b / a:>8.2f}x")
+    print(f"{'one thread, CPU time [us/design], C_c fixed':<44} {args.ref:>10} {'this':>10}")
+    for label, key in (("  the compiled batch call alone", "core_fixed_1t_cpu_us"),
+                       ("  simulate_many(n_workers=1)", "fixed_1t_cpu_us")):
+        print(f"{label:<44} {best['ref'][key]:>10.4g} {best['this'][key]:>10.4g}")
+    py = {s_: best[s_]["fixed_1t_cpu_us"] - best[s_]["core_fixed_1t_cpu_us"] for s_ in best}
+    print(f"  the Python around it: {args.ref} {py['ref']:.0f} us, this {py['this']:.0f} us a design")
+    for label, key, target in (("by the rule", "auto", 2000 / 193), ("fixed", "fixed", 3000 / 1078)):
+        need = target * best["ref"][key]
+        print(f"simulate_many, C_c {label}: the target's ratio {target:.2f}x of {args.ref}'s {best['ref'][key]:.0f} designs/s "
+              f"is {need:.0f} designs/s here; this checkout's compiled call alone gives {best['this']['core_' + key]:.0f} "
+              f"({need / best['this']['core_' + key]:.2f}x short of it with no Python at all)"
+              if need > best["this"]["core_" + key] else
+              f"simulate_many, C_c {label}: the target's ratio {target:.2f}x of {args.ref} is {need:.0f} designs/s here, "
+              f"below this checkout's compiled call alone ({best['this']['core_' + key]:.0f})")
     first = {s: v[0]["first_s"] for s, v in got.items()}
+    first_cpu = {s: v[0]["first_cpu_s"] for s, v in got.items()}
+    cores = os.cpu_count() or 1
     print(f"\nfirst import + simulate() with an empty numba cache (round 1): {args.ref} {first['ref']:.1f} s, "
           f"this {first['this']:.1f} s (issue 9's target: 15 s against its 46-53 s, i.e. about 0.3x)")
+    print(f"  its CPU time, compile helper included: {args.ref} {first_cpu['ref']:.1f} s, this {first_cpu['this']:.1f} s; "
+          f"spread over all {cores} cores the first call cannot take less than {first_cpu['this'] / cores:.1f} s here")
     t_ref, t_this = got["ref"][0]["thrust_4Hz"], got["this"][0]["thrust_4Hz"]
     print(f"thrust per flap at 4 Hz, the rule's C_c: {args.ref} {t_ref:.10g} N, this {t_this:.10g} N "
           f"(rel. diff {abs(t_this - t_ref) / abs(t_ref):.1e}; the rule was rewritten since 44f02fc, and two versions of "
