@@ -99,6 +99,38 @@ def test_no_penetration_beyond_tolerance_with_the_rule(prototype_result):
     assert lower.status == "penetrated" or lower.max_penetration_m > tol
 
 
+def test_a_flap_pushed_into_the_wall_from_rest_is_in_contact_from_the_start(prototype):
+    """Eq. (8): chi = 1 where z' < 0 in the band. A flap at rest at z0 whose net force points into
+    the wall moves inward at once, so it starts in contact; no event could see its z' turn, since
+    z' = 0 at the start. Before, such a flap fell through the wall undamped and on towards the
+    rotor magnets, where a 0.1 mm band made the integration chatter until its budget ran out."""
+    y0 = np.zeros(model.N_STATE)
+    at_40 = prototype.with_changes({"drive.initial_phase": "40 deg"})
+    p = model.pack_parameters(at_40, 4.22, math.radians(40))
+    y0[0] = p[model.P_Z0]
+    assert model.magnetic(p[model.P_Z0], 0.0, p)[0] < 0  # the rotor pulls the flap into the wall
+    assert model.initial_mode(0.0, y0, p)[0] == 1
+    p_out = model.pack_parameters(at_40, 4.22, math.radians(0))  # phase 0: pushed away from the wall
+    assert model.magnetic(p_out[model.P_Z0], 0.0, p_out)[0] > 0
+    assert model.initial_mode(0.0, y0, p_out)[0] == 0
+    # the automatic phase starts where F_m(z0) crosses zero: within round-off of it, no contact
+    r = magswim.simulate(prototype)
+    p_auto = model.pack_parameters(prototype, 4.22, r.initial_phase_rad)
+    assert abs(model.magnetic(p_auto[model.P_Z0], 0.0, p_auto)[0]) < 1e-12
+    assert model.initial_mode(0.0, y0, p_auto)[0] == 0
+    # the run the user trial found: the rule now finds a C_c that holds the flap at the wall
+    band = at_40.with_changes({"contact.band": "0.1 mm"})
+    for engine in ("fast", "reference"):
+        res = magswim.simulate(band, engine=engine)
+        assert res.status == "ok", res.message
+        assert res.max_penetration_m <= band.derived.penetration_tolerance
+        assert res.solver["nsteps"] < 20_000
+    # started in contact, the flap needs far more damping than from the automatic phase, where it
+    # first swings out and returns to the wall with the drive
+    auto_band = magswim.simulate(prototype.with_changes({"contact.band": "0.1 mm"}))
+    assert res.contact_damping_Ns_per_m > 3 * auto_band.contact_damping_Ns_per_m
+
+
 def test_lighthill_sign_option(prototype):
     """Printed eq. (9) minus Lighthill's form = m_v <v_n^2 cos(theta)> > 0; for small slopes
     Lighthill's reduces to 1/2 m_v <zeta_T'^2>."""

@@ -234,13 +234,24 @@ def next_mode(kind: int, contact: int, h: int) -> tuple[int, int]:
     return int(c), int(hh)
 
 
+#: a net force on a flap at rest below REST_FORCE_TOL k_b delta_c counts as none (initial_mode)
+REST_FORCE_TOL = 1e-9
+
+
 @kernel
 def initial_mode(t, y, p):
-    """(contact, h) consistent with the state at time t."""
+    """(contact, h) consistent with the state at time t. chi of eq. (8) needs z' < 0; a flap at
+    rest (z' = 0) inside the band moves the way its net force points, so one pushed into the wall
+    from rest is in contact from the start (its z' turns negative at once: no event could see it
+    turn). A net force below :data:`REST_FORCE_TOL` k_b delta_c is none: the automatic initial
+    phase puts the start where F_m(z0) crosses zero, within round-off of it."""
     z = y[0]
     zd = y[1]
-    c = 1 if (zd < 0.0 and abs(z - p[P_Z0]) < p[P_BAND]) else 0
     fm, tp, tc, u = magnetic(z, t, p)
+    inward = zd < 0.0
+    if zd == 0.0:
+        inward = fm - elastic_force(z, p[P_Z0], p[P_KB]) < -REST_FORCE_TOL * p[P_KB] * p[P_BAND]
+    c = 1 if (inward and abs(z - p[P_Z0]) < p[P_BAND]) else 0
     return c, (1 if tp < 0.0 else 0)
 
 
