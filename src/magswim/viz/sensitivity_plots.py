@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .style import COLORS, figure, footnote, legend_below, save
+from .style import COLORS, figure, footnote, legend_below, save, title_above
 
 #: display unit, scale from SI and a short label of the outputs the studies report most
 DISPLAY = {
@@ -80,7 +80,7 @@ def plot_sobol(ds, path: str | Path | None = None, *, title: str | None = None):
     if title is None:
         title = (f"{ds.attrs.get('design_name', 'design')} at {ds.attrs.get('frequency_Hz', float('nan')):g} Hz: "
                  f"Sobol' indices, N = {ds.attrs.get('n_base_samples')} ({ds.attrs.get('n_points')} solves)")
-    fig.suptitle(title, fontsize=10)
+    title_above(fig, title, fontsize=10)
     handles, names = axes[0][0].get_legend_handles_labels()
     legend_below(axes[-1][0], handles, names, ncol=2)
     conf = ds.attrs.get("conf_level", 0.95)
@@ -135,7 +135,7 @@ def plot_uncertainty(ds, path: str | Path | None = None, *, title: str | None = 
         inputs = ", ".join(str(i) for i in ds["input"].values)
         title = (f"{ds.attrs.get('design_name', 'design')} at {ds.attrs.get('frequency_Hz', float('nan')):g} Hz: "
                  f"uncertainty from {inputs} ({ds.attrs.get('n_draws')} draws, {ds.attrs.get('distribution')})")
-    fig.suptitle(title, fontsize=10)
+    title_above(fig, title, fontsize=10)
     first = next((a for row in axes for a in row if a.get_legend_handles_labels()[0]), axes[0][0])
     handles, names = first.get_legend_handles_labels()
     legend_below(axes[-1][0], handles, names, ncol=4)

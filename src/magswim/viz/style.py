@@ -57,6 +57,20 @@ def _bottom(fig, artists) -> float:
     return fig.transFigure.inverted().transform((0.0, y))[1]
 
 
+def _top(fig, artists) -> float:
+    """Highest edge (figure fraction) of ``artists`` as drawn, their titles included."""
+    r = _renderer(fig)
+    y = max(a.get_tightbbox(r).y1 for a in artists)
+    return fig.transFigure.inverted().transform((0.0, y))[1]
+
+
+def title_above(fig, text: str, **kwargs):
+    """The figure's title (``fig.suptitle``) above everything drawn so far, the axes' own titles
+    included (a fixed position overlaps two-line panel titles)."""
+    y = _top(fig, fig.axes) + _pad(fig)
+    return fig.suptitle(text, y=y, va="bottom", **kwargs)
+
+
 def _pad(fig, pt=PAD_PT) -> float:
     return pt / 72.0 / fig.get_figheight()
 
