@@ -167,7 +167,7 @@ def _json(ds, out, files) -> dict:
 
 
 def optimize_cmd(
-    design_file: Path = typer.Argument(..., help="base design TOML file"),
+    design_file: Optional[Path] = typer.Argument(None, help="base design TOML file (not needed with --list-objectives)"),
     vary: Optional[List[str]] = typer.Option(None, "--vary", help=VARY_HELP),
     objective: Optional[List[str]] = typer.Option(None, "--objective", "-O", help=OBJECTIVE_HELP + " (default: thrust)"),
     trials: int = typer.Option(50, "--trials", "-n", help="number of trials in all (a resumed or extended study counts its earlier ones)"),
@@ -193,6 +193,9 @@ def optimize_cmd(
     if list_objectives:
         _list_objectives()
         return
+    if design_file is None:
+        raise typer.BadParameter("the base design TOML file is missing (only --list-objectives runs without one)",
+                                 param_hint="'DESIGN_FILE'")
     from .cli import compile_notice, err_console, load, note, out_console
     from .studies.optimize import Constraints, check_output, optimize, parse_bounds, storage_path
     from .studies.plans import parse_set

@@ -368,11 +368,19 @@ def test_cli_errors_are_one_line(tmp_path, args, words):
         assert w in res.output
 
 
-def test_list_objectives():
-    res = _run(["optimize", EXAMPLE, "--list-objectives"])
+@pytest.mark.parametrize("args", [[EXAMPLE, "--list-objectives"], ["--list-objectives"]])
+def test_list_objectives(args):
+    """With or without a design file (docs/optimize.md shows it without)."""
+    res = _run(["optimize", *args])
     assert res.exit_code == 0
     for name in ("thrust", "energy_per_revolution", "beats", "speed", "efficiency", "endurance"):
         assert name in res.output
+
+
+def test_optimize_without_a_design_file_says_so():
+    res = _run(["optimize", "--vary", "flap.length=15mm:25mm"])
+    assert res.exit_code == 2
+    assert "DESIGN_FILE" in res.output and "missing" in res.output and "Traceback" not in res.output
 
 
 def test_plots_draw_history_and_front(base, tmp_path):
