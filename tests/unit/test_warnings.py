@@ -284,3 +284,28 @@ def test_an_old_csv_sweep_without_the_new_columns_still_reads(coarse, tmp_path):
     old = S.load_sweep(tmp_path / "old.csv")
     assert old["motor_stalled"].values.tolist() == [-1, -1]
     assert np.isnan(old["peak_torque_robot_Nm"].values).all() and np.isfinite(old["thrust_total_N"].values).all()
+
+
+def test_a_reynolds_estimate_below_the_quadratic_regime_is_said(prototype):
+    """Eq. (7)'s quadratic drag is the paper's law for Re ~ 2e3 (Sec. III-A4); below Re = 100
+    (the criterion magswim scaling marks drag_law_valid with) simulate, sweeps and swim say so.
+    Re = w s_ref / (nu tau_m / 2) scales as 1/nu: water at 4 Hz gives 1,600, glycerol-like 1.6."""
+    from magswim.physics.parameters import RE_QUADRATIC
+    from magswim.studies.scaling import CRITERIA
+
+    assert prototype.derived.reynolds == pytest.approx(1600, rel=1e-12)
+    assert magswim.simulate(prototype).warnings == limits.motor_check(prototype, magswim.simulate(prototype)).warnings
+    viscous = prototype.with_changes({"fluid.kinematic_viscosity": "1e-3 m^2/s"})
+    assert viscous.derived.reynolds == pytest.approx(1.6, rel=1e-12)
+    said = [w for w in magswim.simulate(viscous).warnings if "Reynolds estimate Re = 1.6" in w]
+    assert len(said) == 1 and f"below {RE_QUADRATIC:g}" in said[0]
+    ds = simulate_many([prototype, viscous])
+    assert "Reynolds" not in str(ds["warnings"].values[0]) and "Reynolds estimate" in str(ds["warnings"].values[1])
+    with pytest.warns(magswim.MagswimWarning, match="Reynolds estimate"):
+        magswim.swim(viscous)
+    # the same threshold as the scaling study's drag-law criterion
+    test = dict((name, fn) for name, fn, _what in CRITERIA)["reynolds"]
+    assert test(RE_QUADRATIC) and not test(RE_QUADRATIC * (1 - 1e-12))
+    just_below = prototype.with_changes({"fluid.kinematic_viscosity": 1.6e-5 * 1.0001})  # Re = 99.99
+    assert limits.drag_regime_warning(just_below) and not limits.drag_regime_warning(
+        prototype.with_changes({"fluid.kinematic_viscosity": 1.6e-5 * 0.9999}))

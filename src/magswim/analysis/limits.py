@@ -33,6 +33,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from ..physics import motor
+from ..physics.parameters import RE_QUADRATIC
 
 
 @dataclass(frozen=True)
@@ -201,10 +202,24 @@ def _section_warnings(section) -> tuple[str, ...]:
     return tuple(out)
 
 
+def drag_regime_warning(design) -> tuple[str, ...]:
+    """A note when the paper's Reynolds estimate (Sec. III-A4) is below :data:`RE_QUADRATIC`:
+    eq. (7)'s quadratic drag is then outside its regime (the criterion ``magswim scaling``
+    marks with ``drag_law_valid``); empty otherwise."""
+    re_ = design.derived.reynolds
+    if not re_ < RE_QUADRATIC:
+        return ()
+    return (f"fluid: the Reynolds estimate Re = {re_:.3g} (flap.width x fluid.reference_stroke / "
+            f"(fluid.kinematic_viscosity x tau_m/2), Sec. III-A4) is below {RE_QUADRATIC:g}: eq. (7)'s quadratic "
+            "drag leaves its regime (viscous drag takes over; the paper argues for eq. (7) from Re ~ 2e3), so the "
+            "fluid force, the thrust and the swimming speed are extrapolated",)
+
+
 def design_warnings(design, memo: dict | None = None) -> tuple[str, ...]:
-    """The design's plausibility warnings, and a note for each option this (single-flap, imposed
-    speed) solve does not use (``memo``: see :func:`plausibility_warnings`)."""
-    out = plausibility_warnings(design, memo)
+    """The design's plausibility warnings, a note where eq. (7)'s drag law leaves its regime
+    (:func:`drag_regime_warning`), and a note for each option this (single-flap, imposed speed)
+    solve does not use (``memo``: see :func:`plausibility_warnings`)."""
+    out = plausibility_warnings(design, memo) + drag_regime_warning(design)
     if getattr(design.drive, "spindle", "imposed") == "motor":
         out += ("drive.spindle = 'motor' is used only by the robot model (magswim robot, magswim.simulate_robot); "
                 "this solve imposes the spindle speed, as the paper's model does",)
@@ -237,5 +252,5 @@ def flags(check: MotorCheck) -> dict[str, int]:
     return out
 
 
-__all__ = ["FLAGS", "MOTOR_INPUTS", "MotorCheck", "UNKNOWN", "design_warnings", "flags", "in_phase", "motor_check", "plausibility_warnings",
+__all__ = ["FLAGS", "MOTOR_INPUTS", "MotorCheck", "UNKNOWN", "design_warnings", "drag_regime_warning", "flags", "in_phase", "motor_check", "plausibility_warnings",
            "warnings_of"]

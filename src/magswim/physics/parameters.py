@@ -37,6 +37,11 @@ def fluid_coefficient(drag_coefficient, density, length, width):
     return drag_coefficient * density * length * width
 
 
+#: the Reynolds estimate below which the quadratic drag of eq. (7) is no longer the paper's regime
+#: (Sec. III-A4 argues for it from Re ~ 2e3, "high enough not to justify a linear damping model")
+RE_QUADRATIC = 100.0
+
+
 def reynolds_estimate(l_ref, s_ref, t_ref, nu):
     """Re = l_ref s_ref / (nu t_ref) (paper: l_ref = 1e-2 m, s_ref = 5e-3 m, t_ref = tau_m/2)."""
     return l_ref * s_ref / (nu * t_ref)

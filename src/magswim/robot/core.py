@@ -374,7 +374,9 @@ def swim(design, result=None, *, frequency=None, transient: bool = False, engine
 
 def _swim(design, result, transient: bool, drag_override: float | None = None, *, commanded: float | None = None,
           limited=None) -> SwimResult:
-    warns: list[str] = []
+    from ..analysis.limits import drag_regime_warning
+
+    warns: list[str] = list(drag_regime_warning(design))  # the thrust and drag laws' own validity first
     # solved at the motor's operating point: the warnings that the outputs are for the imposed
     # (unreachable) speed are replaced by the one below
     motor_warns, stalled = (_motor_check(design, result, without=("slows",) if limited is not None else ())

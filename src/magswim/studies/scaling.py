@@ -30,6 +30,7 @@ import xarray as xr
 
 from ..design import Design
 from ..errors import DesignError, MagswimWarning
+from ..physics.parameters import RE_QUADRATIC  # noqa: F401 (re-exported: the drag_law_valid criterion)
 
 #: the exponent of s for each unit of a design field (lengths ~ s; masses, magnet moments ~ s^3:
 #: the same densities and magnetisation; moments of inertia ~ s^5; a numeric contact damping
@@ -45,9 +46,6 @@ KEPT = ("drive.battery_mass", "drive.battery_capacity")
 
 MOTORS = ("kept", "scaled")
 
-#: the Reynolds number below which the quadratic drag of eq. (7) is no longer the paper's regime
-#: (Sec. III-A4 argues for it from Re ~ 2e3, "high enough not to justify a linear damping model")
-RE_QUADRATIC = 100.0
 
 
 def _check_scale(s) -> float:
