@@ -17,7 +17,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from .errors import MagswimError
+from .errors import DesignError, MagswimError
 
 app = typer.Typer(add_completion=True, no_args_is_help=True,
                   help="magswim: design and simulate magnetically actuated miniature swimming robots.")
@@ -75,9 +75,13 @@ def compile_notice(engine: Optional[str] = None) -> bool:
 
 
 def fail(exc: Exception) -> None:
-    """Print ``exc`` as one line on stderr and exit with status 2."""
+    """Print ``exc`` as one line on stderr and exit with status 2 (removing the output folders the
+    command created and left empty)."""
     from rich.markup import escape
 
+    from .outpaths import remove_created_if_empty
+
+    remove_created_if_empty()
     err_console.print(f"[bold red]error:[/] {escape(' '.join(str(exc).split()))}")
     raise typer.Exit(code=2)
 
@@ -248,7 +252,7 @@ def simulate(
     no_plot: bool = typer.Option(False, "--no-plot", help="do not write the PNG"),
     as_json: bool = typer.Option(False, "--json", help="print one JSON object (scalar keys carry their SI unit); writes files only with --out"),
     engine: Optional[str] = typer.Option(None, "--engine", help="integration engine: fast (compiled, default) or reference (scipy); overrides solver.engine"),
-    rtol: Optional[float] = typer.Option(None, "--rtol", help="relative tolerance (overrides solver.rtol)"),
+    rtol: Optional[str] = typer.Option(None, "--rtol", help="relative tolerance, 1e-12 to 0.1 (overrides solver.rtol)"),
     csv: bool = typer.Option(False, "--csv", help="also write the time series as CSV"),
 ):
     """Simulate one design to its periodic steady state; print a table, write netCDF and a Fig. 6 PNG.
@@ -265,11 +269,16 @@ def simulate(
     try:
         design = load(design_file)
         f = parse_frequency(frequency)
+        if rtol is not None:  # checked as the design field is: its bounds, its message
+            try:
+                design = design.with_changes({"solver.rtol": rtol})
+            except DesignError as exc:
+                raise DesignError("--rtol (solver.rtol)", exc.value, exc.allowed, exc.hint) from None
         if out is not None:
             output_dir(out, "--out")  # before the solve: a folder that cannot be written fails now
         compiling = compile_notice(engine or design.solver.engine)
         with status("solving to the periodic steady state...") if not as_json else _quiet():
-            result = run(design, frequency=f, engine=engine, rtol=rtol)
+            result = run(design, frequency=f, engine=engine)
     except MagswimError as exc:
         fail(exc)
     files, replaced = {}, set()

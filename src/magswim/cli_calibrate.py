@@ -35,6 +35,9 @@ def _fail(exc: Exception):
     from rich.markup import escape
 
     _out, err = _consoles()
+    from .outpaths import remove_created_if_empty
+
+    remove_created_if_empty()
     err.print(f"[bold red]error:[/] {escape(str(exc))}", soft_wrap=True)
     raise typer.Exit(code=2)
 

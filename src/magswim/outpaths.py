@@ -80,19 +80,41 @@ def _blocking_file(path: Path) -> Path | None:
     return None
 
 
+#: the outermost folder each check created in this process (see :func:`remove_created_if_empty`)
+_CREATED: list[Path] = []
+
+
 def _folder_problem(path: Path) -> str | None:
     """Why files cannot be written in the folder ``path`` (created if needed), or None."""
     block = _blocking_file(path)
     if block is not None:
         return f"{'it' if block == path else block} is a file, not a folder"
     try:
+        top = None
+        for folder in (path, *path.parents):
+            if folder.exists():
+                break
+            top = folder
         path.mkdir(parents=True, exist_ok=True)
+        if top is not None:
+            _CREATED.append(top)
         fd, probe = tempfile.mkstemp(dir=path, prefix=".magswim-probe-")
         os.close(fd)
         os.unlink(probe)
     except OSError as exc:
         return f"{path}: {exc.strerror or type(exc).__name__}"
     return None
+
+
+def remove_created_if_empty() -> None:
+    """Remove the folders that :func:`output_dir` and :func:`output_file` created in this process
+    and that are still empty (a command that checked its output, then refused another input or
+    failed, leaves nothing behind); folders holding any file stay."""
+    while _CREATED:
+        top = _CREATED.pop()
+        for folder, _dirs, _files in os.walk(top, topdown=False):
+            with contextlib.suppress(OSError):  # not empty, or gone: left as it is
+                os.rmdir(folder)
 
 
 def output_dir(path, option: str = "--out") -> Path:
@@ -123,7 +145,7 @@ def output_file(path, option: str = "--out", *, folder_ok: bool = False) -> Path
     return path
 
 
-__all__ = ["MAX_STEM", "OutputPathError", "inside", "output_dir", "output_file", "safe_stem"]
+__all__ = ["MAX_STEM", "OutputPathError", "inside", "output_dir", "output_file", "remove_created_if_empty", "safe_stem"]
 
 
 @contextlib.contextmanager

@@ -247,7 +247,7 @@ def test_compile_notice_skipped_without_entry_points_or_for_reference(monkeypatc
     assert J.engine_notice(said.append, "fast") is True and len(said) == 1
 
 @pytest.mark.parametrize("args, words", [
-    (["simulate", "{example}", "--rtol", "abc"], "Invalid value for '--rtol'"),
+    (["uncertainty", "{example}", "--level", "abc"], "Invalid value for '--level'"),
     (["simulate", "{example}", "--bogus"], "No such option: --bogus"),
     (["sweep"], "Missing argument"),
     (["calibrate", "magnet"], "Missing argument"),
@@ -259,3 +259,14 @@ def test_usage_errors_are_one_line_whatever_the_terminal_width(example_path, arg
     lines = [ln for ln in res.output.splitlines() if ln.strip()]
     assert len(lines) == 1, res.output
     assert lines[0].startswith("error: ") and words in lines[0] and "--help" in lines[0]
+
+
+@pytest.mark.parametrize("value, words", [("abc", "a number is needed"), ("5", ">= 1e-12 and <= 0.1"),
+                                          ("nan", "finite")])
+def test_rtol_flag_is_checked_as_the_design_field(example_path, value, words):
+    """--rtol overrides solver.rtol, so it gets the field's bounds and message, with the flag named."""
+    res = runner.invoke(app, ["simulate", str(example_path), "--rtol", value, "--json"], env={"COLUMNS": "200"})
+    assert res.exit_code == 2
+    lines = [ln for ln in res.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: --rtol (solver.rtol): must be"), res.output
+    assert f"instead received '{value}'" in lines[0] and words in lines[0]

@@ -347,3 +347,22 @@ def test_a_sweep_says_when_it_resumes_or_has_nothing_to_do(tmp_path, base, monke
     said.clear()
     S.sweep(base, vary=VARY, out=out, n_workers=1, chunk_size=1, report=said.append)
     assert len(said) == 1 and "already holds this sweep" in said[0]
+
+
+@pytest.mark.parametrize("args", [["figures", "--step", "0Hz", "--out", "{new}/figs"],
+                                  ["calibrate", "magnet", "{empty}", "--report", "{new}/report"]])
+def test_a_refused_input_leaves_no_empty_output_folder(tmp_path, args):
+    """The output folder is checked (and so created) before anything is computed; when another
+    input is then refused, the folders that check created, still empty, are removed again. A
+    folder that existed before stays."""
+    from magswim.cli import app
+
+    empty = tmp_path / "empty.csv"
+    empty.write_text("")
+    kept = tmp_path / "kept"
+    kept.mkdir()
+    for base in (tmp_path / "new", kept):
+        res = CliRunner().invoke(app, [a.format(new=base, empty=empty) for a in args], env={"COLUMNS": "200"})
+        assert res.exit_code == 2 and res.output.startswith("error: "), res.output
+    assert not (tmp_path / "new").exists()
+    assert kept.is_dir() and list(kept.iterdir()) == []

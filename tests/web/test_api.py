@@ -180,9 +180,12 @@ def test_a_crashed_solver_process_is_replaced(app, client, form):
     assert evaluate(client, form)["valid"]  # the next one is solved by the new worker
 
 
-def test_solver_settings_are_bounded_in_the_app(client, form):
-    res = evaluate(client, {**form, "solver.max_steps": "1000000000"})
-    assert res["errors"]["solver.max_steps"].startswith("solver.max_steps: the web app solves with at most 2,000,000")
+@pytest.mark.parametrize("value", ["1000000000", 1e9, 1000000000])
+def test_solver_settings_are_bounded_in_the_app(client, form, value):
+    res = evaluate(client, {**form, "solver.max_steps": value})
+    msg = res["errors"]["solver.max_steps"]
+    assert msg.startswith("solver.max_steps: the web app solves with at most 2,000,000")
+    assert "instead received 1,000,000,000." in msg  # an integer field's value as an integer, whatever the JSON type
 
 
 # --------------------------------------------------------------------------- uploads

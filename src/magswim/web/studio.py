@@ -235,8 +235,9 @@ def build(values: dict, name: str = "design") -> tuple[Design | None, dict, dict
         else:
             bound = L.SOLVER_BOUNDS.get(path)
             if bound is not None and isinstance(parsed[path], (int, float)) and parsed[path] > bound:
+                got = f"{parsed[path]:,}" if isinstance(parsed[path], int) else repr(raw)  # an integer field: as one
                 errors[path] = (f"{path}: the web app solves with at most {bound:,} (a solve here must stay short); "
-                                f"instead received {raw!r}. Use 'magswim simulate' for more")
+                                f"instead received {got}. Use 'magswim simulate' for more")
     warns: dict[str, list[str]] = {}
     general: list[str] = []
     design = None
