@@ -47,6 +47,9 @@ def _global(
     VERBOSITY = 0 if quiet else 2 if verbose else 1
     err_console.quiet = False
     _SHOWN.clear()  # one command's record (a process may run several: tests, a shell)
+    from .outpaths import forget_created
+
+    forget_created()  # the folders an earlier command made are not this one's to remove
 
 
 def status(message: str):

@@ -80,7 +80,8 @@ def _blocking_file(path: Path) -> Path | None:
     return None
 
 
-#: the outermost folder each check created in this process (see :func:`remove_created_if_empty`)
+#: the folders the checks created in this process, each made by that call (see
+#: :func:`remove_created_if_empty`)
 _CREATED: list[Path] = []
 
 
@@ -90,14 +91,17 @@ def _folder_problem(path: Path) -> str | None:
     if block is not None:
         return f"{'it' if block == path else block} is a file, not a folder"
     try:
-        top = None
+        missing = []
         for folder in (path, *path.parents):
-            if folder.exists():
+            if folder.is_dir():
                 break
-            top = folder
-        path.mkdir(parents=True, exist_ok=True)
-        if top is not None:
-            _CREATED.append(top)
+            missing.append(folder)
+        for folder in reversed(missing):  # outermost first; each one recorded as soon as made
+            try:
+                os.mkdir(folder)
+            except FileExistsError:  # made meanwhile by someone else: theirs, not recorded
+                continue
+            _CREATED.append(folder)
         fd, probe = tempfile.mkstemp(dir=path, prefix=".magswim-probe-")
         os.close(fd)
         os.unlink(probe)
@@ -107,14 +111,21 @@ def _folder_problem(path: Path) -> str | None:
 
 
 def remove_created_if_empty() -> None:
-    """Remove the folders that :func:`output_dir` and :func:`output_file` created in this process
-    and that are still empty (a command that checked its output, then refused another input or
-    failed, leaves nothing behind); folders holding any file stay."""
+    """Remove, deepest first, the folders that :func:`output_dir` and :func:`output_file` made in
+    this process and that are still empty: a command that checked its output, then refused
+    another input or failed, leaves nothing behind. Only folders those calls made themselves are
+    touched, and only while empty (``rmdir``): a folder that existed, or holds anything, stays.
+    (Another process that found such a folder already made, and has written nothing in it yet,
+    would see it go: the window is the time between its check and its first file.)"""
     while _CREATED:
-        top = _CREATED.pop()
-        for folder, _dirs, _files in os.walk(top, topdown=False):
-            with contextlib.suppress(OSError):  # not empty, or gone: left as it is
-                os.rmdir(folder)
+        with contextlib.suppress(OSError):  # not empty, or gone: left as it is
+            os.rmdir(_CREATED.pop())
+
+
+def forget_created() -> None:
+    """Keep the folders made so far (a command that succeeded): a later failure in the same
+    process (a notebook, a test runner) does not remove them."""
+    _CREATED.clear()
 
 
 def output_dir(path, option: str = "--out") -> Path:
@@ -145,7 +156,7 @@ def output_file(path, option: str = "--out", *, folder_ok: bool = False) -> Path
     return path
 
 
-__all__ = ["MAX_STEM", "OutputPathError", "inside", "output_dir", "output_file", "remove_created_if_empty", "safe_stem"]
+__all__ = ["MAX_STEM", "OutputPathError", "inside", "output_dir", "output_file", "forget_created", "remove_created_if_empty", "safe_stem"]
 
 
 @contextlib.contextmanager

@@ -45,25 +45,29 @@ def test_budget_bounds_the_whole_contact_rule(prototype):
     assert r.solver["nsteps"] <= cap * 1.05
 
 
-@pytest.mark.parametrize("engine", ["fast", "reference"])
-def test_a_failed_run_reads_no_event_past_the_buffer(prototype, engine):
+def test_a_failed_run_reads_no_event_past_the_buffer(prototype):
     """A run of the C_c rule that fails (the budget, or too many events) may have counted more
     events than the buffer holds. The rule must not read its depth from them: compiled, that read
-    ran past the buffer (a user trial's segfault); interpreted, it raised IndexError."""
+    ran past the buffer (a user trial's segfault); interpreted, the same pipeline source raised
+    IndexError, which is what this test would see. The compiled pipeline must then end the same."""
     from magswim.engine import get_engine
 
     d = prototype.with_changes({"solver.max_steps": 1000})
-    eng = get_engine(engine)
-    fn = pl.solve_design if eng.compiled else pl.interpreted().solve_design
     p, q = pl.parameters(d), pl.settings(d)
-    ev = np.empty((2, 4))  # room for two events; the first period alone has more
-    stats = np.zeros(pl.N_STATS)
     n_win = d.solver.samples_per_period + 1
-    args = (p, q, ev, np.full(pl.N_SC, np.nan), stats, np.empty(n_win), np.empty((n_win, 2)), np.empty((2, m.N_STATE)),
-            -1.0, -1.0, np.full(pl.N_STATIC, np.nan))
-    code = int(fn(*args, eng.handle(lambda: pl.compile_for(pl.solve_design, *args, 0))))
-    assert code in (int(pl.Status.BUDGET), int(pl.Status.TOO_MANY_EVENTS))
-    assert stats[pl.Stats.N_EVENTS] > ev.shape[0]
+    got = {}
+    for engine in ("reference", "fast"):
+        eng = get_engine(engine)
+        fn = pl.solve_design if eng.compiled else pl.interpreted().solve_design
+        ev = np.empty((2, 4))  # room for two events; the first period alone has more
+        stats = np.zeros(pl.N_STATS)
+        args = (p, q, ev, np.full(pl.N_SC, np.nan), stats, np.empty(n_win), np.empty((n_win, 2)),
+                np.empty((2, m.N_STATE)), -1.0, -1.0, np.full(pl.N_STATIC, np.nan))
+        code = int(fn(*args, eng.handle(lambda: pl.compile_for(pl.solve_design, *args, 0))))
+        assert code in (int(pl.Status.BUDGET), int(pl.Status.TOO_MANY_EVENTS))
+        assert stats[pl.Stats.N_EVENTS] > ev.shape[0]
+        got[engine] = code
+    assert got["fast"] == got["reference"]
 
 
 def test_a_sweep_records_a_budget_point_and_goes_on(prototype, over_budget):

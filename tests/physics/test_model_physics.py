@@ -113,12 +113,29 @@ def test_a_flap_pushed_into_the_wall_from_rest_is_in_contact_from_the_start(prot
     p_out = model.pack_parameters(at_40, 4.22, math.radians(0))  # phase 0: pushed away from the wall
     assert model.magnetic(p_out[model.P_Z0], 0.0, p_out)[0] > 0
     assert model.initial_mode(0.0, y0, p_out)[0] == 0
-    # the automatic phase starts where F_m(z0) crosses zero: within round-off of it, no contact
-    r = magswim.simulate(prototype)
-    p_auto = model.pack_parameters(prototype, 4.22, r.initial_phase_rad)
-    assert abs(model.magnetic(p_auto[model.P_Z0], 0.0, p_auto)[0]) < 1e-12
-    assert model.initial_mode(0.0, y0, p_auto)[0] == 0
-    # the run the user trial found: the rule now finds a C_c that holds the flap at the wall
+    # the automatic phase starts where F_m(z0) crosses zero from attraction to repulsion: the force
+    # there is round-off of either sign, and the drive turns it outward just after: no contact,
+    # also for thin flaps and thin bands, where k_b delta_c is far below the prototype's
+    from magswim.analysis.frozen import initial_phase
+
+    for changes in ({}, {"flap.thickness": "0.3 mm", "magnets.thickness": "0.25 mm", "contact.band": "0.01 mm",
+                         "flap.youngs_modulus": "0.5 MPa", "magnets.dipole_moment": "5e-3 A*m^2"}):
+        d = prototype.with_changes(changes)
+        p_auto = model.pack_parameters(d, 4.22, 0.0)
+        p_auto[model.P_PHI0] = initial_phase(p_auto)
+        y0[0] = p_auto[model.P_Z0]
+        assert abs(model.magnetic(p_auto[model.P_Z0], 0.0, p_auto)[0]) < 1e-12
+        assert model.initial_mode(0.0, y0, p_auto)[0] == 0
+    # where F_m(z0) never changes sign (alternating rotor magnets far away), the automatic phase
+    # falls back to -pi/N_m, where it pulls the flap in: in contact from the start
+    far = prototype.with_changes({"magnets.orientation": [-1, -1, 1, 1], "rotor.closest_distance": "10 mm"})
+    p_far = model.pack_parameters(far, 4.22, 0.0)
+    p_far[model.P_PHI0] = initial_phase(p_far)
+    y0[0] = p_far[model.P_Z0]
+    assert p_far[model.P_PHI0] == pytest.approx(-math.pi / 4) and model.magnetic(p_far[model.P_Z0], 0.0, p_far)[0] < 0
+    assert model.initial_mode(0.0, y0, p_far)[0] == 1
+    # the run the user trial found (before: 874,140 steps and the budget spent in period 1): the
+    # rule now finds a C_c that holds the flap at the wall, in a few thousand steps like its neighbours
     band = at_40.with_changes({"contact.band": "0.1 mm"})
     for engine in ("fast", "reference"):
         res = magswim.simulate(band, engine=engine)

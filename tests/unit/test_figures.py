@@ -375,3 +375,16 @@ def test_figure_csv_headers_are_plain_key_value_lines(figs, tmp_path):
     text = (tmp_path / "fig10.csv").read_text()
     assert "# reference 1 x_range = 2 to 5" in text
     assert "# reference 1 y = -0.0015" in (tmp_path / "fig07.csv").read_text()
+
+
+def test_the_figure_title_stands_above_two_line_panel_titles():
+    """style.title_above: the suptitle's bottom edge above the top of every axes' own title
+    (a fixed suptitle position overlapped them in the sensitivity figure)."""
+    from magswim.viz.style import _renderer, figure, title_above
+
+    fig, axes = figure(1, 3, figsize=(9, 3))
+    for ax in axes:
+        ax.set_title("energy / revolution, robot\nnominal 2.48 mJ", fontsize=9)
+    t = title_above(fig, "paper-prototype at 4 Hz: Sobol' indices, N = 16 (224 solves)", fontsize=10)
+    r = _renderer(fig)
+    assert t.get_window_extent(r).y0 >= max(ax.get_tightbbox(r).y1 for ax in axes)

@@ -366,3 +366,28 @@ def test_a_refused_input_leaves_no_empty_output_folder(tmp_path, args):
         assert res.exit_code == 2 and res.output.startswith("error: "), res.output
     assert not (tmp_path / "new").exists()
     assert kept.is_dir() and list(kept.iterdir()) == []
+
+
+def test_the_cleanup_removes_only_the_empty_folders_its_checks_made(tmp_path):
+    """Deepest first, each only while empty; a folder someone else made beside them, a folder that
+    existed and a folder holding a file stay. A refused path still removes what its check made."""
+    from magswim import outpaths as O
+
+    O.forget_created()
+    output_dir(tmp_path / "new" / "a" / "b")
+    (tmp_path / "new" / "theirs").mkdir()  # made by another process meanwhile
+    output_dir(tmp_path / "kept" / "x")
+    (tmp_path / "kept" / "x" / "result.nc").write_text("")
+    O.remove_created_if_empty()
+    assert not (tmp_path / "new" / "a").exists()
+    assert (tmp_path / "new" / "theirs").is_dir() and (tmp_path / "kept" / "x" / "result.nc").is_file()
+    # a check that fails after making a folder (a name too long for the file system)
+    with pytest.raises(OutputPathError):
+        output_dir(tmp_path / "made" / ("n" * 300))
+    O.remove_created_if_empty()
+    assert not (tmp_path / "made").exists()
+    # an earlier command's folders are kept once it has succeeded
+    output_dir(tmp_path / "earlier")
+    O.forget_created()
+    O.remove_created_if_empty()
+    assert (tmp_path / "earlier").is_dir()

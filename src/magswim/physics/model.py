@@ -234,8 +234,9 @@ def next_mode(kind: int, contact: int, h: int) -> tuple[int, int]:
     return int(c), int(hh)
 
 
-#: a net force on a flap at rest below REST_FORCE_TOL k_b delta_c counts as none (initial_mode)
-REST_FORCE_TOL = 1e-9
+#: the net force on a flap at rest is read this fraction of a magnet-passing period after the start
+#: (initial_mode): long enough for the drive to lift it well above round-off, too short to matter
+REST_LOOK_AHEAD = 1e-9
 
 
 @kernel
@@ -243,14 +244,17 @@ def initial_mode(t, y, p):
     """(contact, h) consistent with the state at time t. chi of eq. (8) needs z' < 0; a flap at
     rest (z' = 0) inside the band moves the way its net force points, so one pushed into the wall
     from rest is in contact from the start (its z' turns negative at once: no event could see it
-    turn). A net force below :data:`REST_FORCE_TOL` k_b delta_c is none: the automatic initial
-    phase puts the start where F_m(z0) crosses zero, within round-off of it."""
+    turn from exactly 0). The force is read :data:`REST_LOOK_AHEAD` of a magnet-passing period
+    after t: the automatic initial phase starts on a zero of F_m(z0), where the force at t itself
+    is round-off of either sign, and the drive turns it outward (repulsion) just after."""
     z = y[0]
     zd = y[1]
     fm, tp, tc, u = magnetic(z, t, p)
     inward = zd < 0.0
     if zd == 0.0:
-        inward = fm - elastic_force(z, p[P_Z0], p[P_KB]) < -REST_FORCE_TOL * p[P_KB] * p[P_BAND]
+        dt = REST_LOOK_AHEAD * 2.0 * np.pi / (p[P_NM] * p[P_OMEGA]) if p[P_OMEGA] > 0.0 else 0.0
+        f_next = magnetic(z, t + dt, p)[0]
+        inward = f_next - elastic_force(z, p[P_Z0], p[P_KB]) < 0.0
     c = 1 if (inward and abs(z - p[P_Z0]) < p[P_BAND]) else 0
     return c, (1 if tp < 0.0 else 0)
 
