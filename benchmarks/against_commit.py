@@ -49,6 +49,14 @@ first = time.perf_counter() - t
 first_cpu = time.process_time() + sum(getattr(resource.getrusage(resource.RUSAGE_CHILDREN), k) for k in ("ru_utime", "ru_stime"))
 
 
+def packed(rows):
+    # (P, Q): the designs' (parameters, settings) rows, the parameters zero-padded to one width
+    P = np.zeros((len(rows), max(r[0].shape[0] for r in rows)))
+    for k, (p, _q) in enumerate(rows):
+        P[k, :p.shape[0]] = p
+    return P, np.array([q for _p, q in rows])
+
+
 def core(designs, threads):
     # the compiled batch call alone, without the Python around it (packing, statuses, the
     # Dataset): what simulate_many could reach with that Python free. Internal API, so by layout:
@@ -60,22 +68,14 @@ def core(designs, threads):
     if pl is not None and hasattr(pl, "solve_batch"):
         from magswim.analysis.outputs import N_SC
         from magswim.engine import get_engine
-        rows = [(pl.parameters(x), pl.settings(x)) for x in designs]
-        P = np.zeros((len(rows), max(r[0].shape[0] for r in rows)))
-        for k, (p, _q) in enumerate(rows):
-            P[k, :p.shape[0]] = p
-        Q = np.array([q for _p, q in rows])
-        SC, ST = np.full((len(rows), N_SC), np.nan), np.zeros((len(rows), pl.N_STATS))
+        P, Q = packed([(pl.parameters(x), pl.settings(x)) for x in designs])
+        SC, ST = np.full((len(designs), N_SC), np.nan), np.zeros((len(designs), pl.N_STATS))
         adv = get_engine("fast").handle(None)
         return lambda: pl.solve_batch(P, Q, pl.EVENT_ROWS, SC, ST, True, adv=adv, threads=threads)
     from magswim.engine import _periodic
     from magswim.engine.fast import design_rows
-    rows = [design_rows(x) for x in designs]
-    P = np.zeros((len(rows), max(r[0].shape[0] for r in rows)))
-    for k, (p, _q) in enumerate(rows):
-        P[k, :p.shape[0]] = p
-    Q = np.array([q for _p, q in rows])
-    SC, ST = np.empty((len(rows), _periodic.N_SC)), np.zeros((len(rows), 8))
+    P, Q = packed([design_rows(x) for x in designs])
+    SC, ST = np.empty((len(designs), _periodic.N_SC)), np.zeros((len(designs), 8))
     if threads == 1:
         return lambda: _periodic.solve_batch_serial(P, Q, 16384, SC, ST)
     return lambda: _periodic.solve_batch(P, Q, 16384, SC, ST)

@@ -45,14 +45,14 @@ def test_budget_bounds_the_whole_contact_rule(prototype):
     assert r.solver["nsteps"] <= cap * 1.05
 
 
-def test_a_failed_run_reads_no_event_past_the_buffer(prototype):
+def test_a_failed_run_reads_no_event_past_the_buffer(over_budget):
     """A run of the C_c rule that fails (the budget, or too many events) may have counted more
     events than the buffer holds. The rule must not read its depth from them: compiled, that read
     ran past the buffer (a user trial's segfault); interpreted, the same pipeline source raised
     IndexError, which is what this test would see. The compiled pipeline must then end the same."""
     from magswim.engine import get_engine
 
-    d = prototype.with_changes({"solver.max_steps": 1000})
+    d = over_budget
     p, q = pl.parameters(d), pl.settings(d)
     n_win = d.solver.samples_per_period + 1
     got = {}

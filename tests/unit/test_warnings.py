@@ -294,7 +294,8 @@ def test_a_reynolds_estimate_below_the_quadratic_regime_is_said(prototype):
     from magswim.studies.scaling import CRITERIA
 
     assert prototype.derived.reynolds == pytest.approx(1600, rel=1e-12)
-    assert magswim.simulate(prototype).warnings == limits.motor_check(prototype, magswim.simulate(prototype)).warnings
+    water = magswim.simulate(prototype)
+    assert water.warnings == limits.motor_check(prototype, water).warnings
     viscous = prototype.with_changes({"fluid.kinematic_viscosity": "1e-3 m^2/s"})
     assert viscous.derived.reynolds == pytest.approx(1.6, rel=1e-12)
     said = [w for w in magswim.simulate(viscous).warnings if "Reynolds estimate Re = 1.6" in w]

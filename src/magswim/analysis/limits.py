@@ -33,7 +33,7 @@ from dataclasses import dataclass
 from typing import Any, Mapping
 
 from ..physics import motor
-from ..physics.parameters import RE_QUADRATIC
+from ..physics.parameters import RE_QUADRATIC, quadratic_drag_holds
 
 
 @dataclass(frozen=True)
@@ -207,7 +207,7 @@ def drag_regime_warning(design) -> tuple[str, ...]:
     eq. (7)'s quadratic drag is then outside its regime (the criterion ``magswim scaling``
     marks with ``drag_law_valid``); empty otherwise."""
     re_ = design.derived.reynolds
-    if not re_ < RE_QUADRATIC:
+    if quadratic_drag_holds(re_) or re_ != re_:
         return ()
     return (f"fluid: the Reynolds estimate Re = {re_:.3g} (flap.width x fluid.reference_stroke / "
             f"(fluid.kinematic_viscosity x tau_m/2), Sec. III-A4) is below {RE_QUADRATIC:g}: eq. (7)'s quadratic "

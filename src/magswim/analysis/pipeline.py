@@ -369,7 +369,7 @@ def count_beats(ev, n_ev, z0, threshold, t_start, t_end):
     since the previous beat. ``ev`` rows (t, kind, z, z') in time order."""
     risen = False
     beats = 0
-    for i in range(min(n_ev, ev.shape[0])):
+    for i in range(n_ev):
         kind = int(ev[i, 1])
         if kind == m.EV_ZMAX and ev[i, 2] - z0 > threshold:
             risen = True
@@ -611,7 +611,7 @@ def _rule_run(p, q, c, ev, y, info, ring_s, ring_y, rng, stop, adv):
         # a failed run (the caller reports it) has no depth; its event count may exceed the
         # buffer's rows (steady reports an overflow only for a run that did not fail otherwise)
         return st, np.nan
-    n_ev = min(int(info[Info.N_EVENTS]), ev.shape[0])
+    n_ev = int(info[Info.N_EVENTS])  # <= the buffer's rows: steady turns an overflow into TOO_MANY
     zmin = np.inf
     for i in range(n_ev):
         kind = int(ev[i, 1])

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from ._jit import kernel
-from .parameters import RE_QUADRATIC, fluid_coefficient, reynolds_estimate  # noqa: F401 (the design-time formulas)
+from .parameters import fluid_coefficient, reynolds_estimate  # noqa: F401 (the design-time formulas)
 
 
 @kernel

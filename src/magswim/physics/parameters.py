@@ -42,6 +42,11 @@ def fluid_coefficient(drag_coefficient, density, length, width):
 RE_QUADRATIC = 100.0
 
 
+def quadratic_drag_holds(reynolds) -> bool:
+    """Whether eq. (7)'s quadratic drag is in its regime at this Reynolds estimate (False for NaN)."""
+    return reynolds >= RE_QUADRATIC
+
+
 def reynolds_estimate(l_ref, s_ref, t_ref, nu):
     """Re = l_ref s_ref / (nu t_ref) (paper: l_ref = 1e-2 m, s_ref = 5e-3 m, t_ref = tau_m/2)."""
     return l_ref * s_ref / (nu * t_ref)

@@ -30,7 +30,7 @@ import xarray as xr
 
 from ..design import Design
 from ..errors import DesignError, MagswimWarning
-from ..physics.parameters import RE_QUADRATIC  # noqa: F401 (re-exported: the drag_law_valid criterion)
+from ..physics.parameters import RE_QUADRATIC, quadratic_drag_holds
 
 #: the exponent of s for each unit of a design field (lengths ~ s; masses, magnet moments ~ s^3:
 #: the same densities and magnetisation; moments of inertia ~ s^5; a numeric contact damping
@@ -45,7 +45,6 @@ MOTOR_EXPONENTS = {"N*m": 3}
 KEPT = ("drive.battery_mass", "drive.battery_capacity")
 
 MOTORS = ("kept", "scaled")
-
 
 
 def _check_scale(s) -> float:
@@ -198,7 +197,7 @@ def scaling_study(design: Design, scales: Sequence[float] | Iterable[float] | No
         peak, what = out["peak_torque_moving_Nm"].values * design.body.n_flaps, "n_flaps x the flap's peak torque"
     out["stall_torque_Nm"] = ("scale", stall, {"units": "N*m", "long_name": "motor stall torque"})
     out["torque_over_stall"] = ("scale", peak / stall, {"units": "1", "long_name": f"{what} over the stall torque"})
-    out["drag_law_valid"] = ("scale", (out["reynolds"].values >= RE_QUADRATIC).astype(float),
+    out["drag_law_valid"] = ("scale", quadratic_drag_holds(out["reynolds"].values).astype(float),
                              {"units": "1", "long_name": f"1 when Re >= {RE_QUADRATIC:g} (eq. 7's quadratic drag regime)"})
     out["scale"].attrs.update({"units": "1", "long_name": "factor on every length"})
     out.attrs.update({"design": design.name, "frequency_Hz": design.drive.frequency, "motor": motor,
@@ -208,7 +207,7 @@ def scaling_study(design: Design, scales: Sequence[float] | Iterable[float] | No
 
 #: the validity criteria :func:`limits_first` checks: (variable, test, what fails)
 CRITERIA = (
-    ("reynolds", lambda v: v >= RE_QUADRATIC,
+    ("reynolds", quadratic_drag_holds,
      f"Re < {RE_QUADRATIC:g}: eq. (7)'s quadratic drag leaves its regime (viscous drag takes over)"),
     ("tau_p_over_tau_m", lambda v: v < 0.1, "tau_p/tau_m >= 0.1: the flap's shape no longer follows the load"),
     ("first_mode_over_passing", lambda v: v >= 3.0,
